@@ -7,7 +7,8 @@ package_name = 'g25_monitor'
 setup(
     name=package_name,
     version='0.1.0',
-    packages=['g25_dynamics', 'g25_fatigue', 'g25_monitor', 'g25_monitor.commands'],
+    packages=['g25_dynamics', 'g25_fatigue', 'g25_io', 'g25_monitor', 'g25_monitor.commands',
+              'g25_monitor.nodes'],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -24,9 +25,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'simulator_node = g25_dynamics.simulator_node:main',
-            'fatigue_node = g25_fatigue.fatigue_node:main',
-            'monitor = g25_monitor.monitor:main',
+            'simulator_node = g25_monitor.nodes.simulator_node:main',
+            'fatigue_node = g25_monitor.nodes.fatigue_node:main',
+            'monitor = g25_monitor.nodes.monitor:main',
             'g25 = g25_monitor.cli:main',
         ],
     },

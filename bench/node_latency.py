@@ -46,7 +46,7 @@ def main():
                                                                    os.environ.get('PYTHONPATH')]))})
     import rclpy
 
-    from g25_monitor import topics
+    from g25_io import contract
     from ros_streams import Harness, process_cpu_s, start_monitor, stop, trial_inputs
 
     rclpy.init()
@@ -65,7 +65,7 @@ def main():
                 delay = wall0 + (stamp_ns - events[0][1]) * 1e-9 - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
-                if topic == topics.DECK_IMU.name:
+                if topic == contract.DECK_IMU.name:
                     sent[stamp_ns] = time.monotonic()
                 harness.pubs[topic].publish(msg)
             cpu1, wall1 = process_cpu_s(monitor.pid), time.monotonic()
@@ -74,12 +74,12 @@ def main():
             stop(monitor)
             harness.close()
     latencies = []
-    for received, msg in harness.received[topics.BASE_STRESS.name]:
+    for received, msg in harness.received[contract.BASE_STRESS.name]:
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if stamp in sent:
             latencies.append((received - sent[stamp]) * 1e3)
     windows = [{kv.key: kv.value for kv in s.values}
-               for _, arr in harness.received[topics.DIAGNOSTICS.name] for s in arr.status
+               for _, arr in harness.received[contract.DIAGNOSTICS.name] for s in arr.status
                if s.name == '/simulator_node']
     windows = [w for w in windows if 'deck/imu callback_ms p50' in w]
     total = windows[-1]

@@ -4,10 +4,10 @@ Generates a one-hour compensated sea trial (200 Hz deck motion, 20 Hz joint comm
 wind) in a temporary directory (MCAP, zstd chunks), warms up (length grid, compiled loop),
 then in the same run times
 
-- the whole pipeline, :func:`g25_monitor.replay.timed_replay` (what ``g25 replay`` runs,
+- the whole pipeline, :func:`g25_io.replay.timed_replay` (what ``g25 replay`` runs,
   without ``--out``), best of ``--repeat``;
 - its parts, each alone on the same bag, best of ``--repeat``:
-  bag decoding (``bagio.read_bags``, itself split into the MCAP record walk and the decode
+  bag decoding (``bags.read_bags``, itself split into the MCAP record walk and the decode
   and checks per topic), simulation (the input stream and ``Simulator.advance_stream``) and
   counting (``MinerAccumulator`` fed one second of stamp time at a time, as the replay does);
   and, within the simulation, the Newmark transitions a Simulator factorizes on the first
@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from g25_dynamics import simulator, stepping
+from g25_dynamics import kernel, simulator
 from g25_dynamics.params import load_params
 from g25_dynamics.simulator import Simulator, SimulatorConfig
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_monitor import bagio, replay, seatrial
+from g25_io import bags, replay, seatrial
 
 TARGET, FLOOR = 1000.0, 200.0
 """Issue 6: at least 200x real time for the whole pipeline, target 1000x."""
@@ -77,7 +77,7 @@ def simulate(params, config, initial, data):
                     initial_joints=initial)
     stamp_ns, kinds, rows, _ = replay.input_stream(sim, data)
     stamps = replay.stamp_seconds(stamp_ns)
-    outputs = np.empty((stamps.size, stepping.OUTPUTS))
+    outputs = np.empty((stamps.size, kernel.OUTPUTS))
     for lo in range(0, stamps.size, replay.CHUNK_ROWS):
         hi = min(lo + replay.CHUNK_ROWS, stamps.size)
         outputs[lo:hi] = sim.advance_stream(stamps[lo:hi], kinds[lo:hi], rows[lo:hi])
@@ -107,17 +107,17 @@ def main():
         (record, result), whole = best(lambda: replay.timed_replay(
             [bag], params, config, curve, initial, progress=False), args.repeat)
         duration = result['duration_s']
-        raw, t_walk = best(lambda: bagio._load_raw(bag), args.repeat)
-        data, t_read = best(lambda: bagio.read_bags([bag]), args.repeat)
+        raw, t_walk = best(lambda: bags._load_raw(bag), args.repeat)
+        data, t_read = best(lambda: bags.read_bags([bag]), args.repeat)
         decode = {}
-        for topic, (msgtype, _, func) in bagio._INPUTS.items():
+        for topic, (msgtype, _, func) in bags._INPUTS.items():
             raws = raw.data['/' + topic]
             _, decode[topic] = best(lambda: func(topic, raws, []), args.repeat)
         (stamps, stamp_ns, kinds, outputs), t_sim = best(
             lambda: simulate(params, config, initial, data), args.repeat)
         with Transitions() as transitions:
             simulate(params, config, initial, data)
-        deck = kinds == stepping.DECK
+        deck = kinds == kernel.DECK
         series = replay.output_arrays(stamps[deck], outputs[deck])
 
         def count():
@@ -134,7 +134,7 @@ def main():
               f'{warm:.1f} s')
         print(f'damage {result["damage"]:.6g}; best of {args.repeat} runs each\n')
         rows = [('whole pipeline (timed_replay)', whole),
-                ('  bag decoding (bagio.read_bags)', t_read),
+                ('  bag decoding (bags.read_bags)', t_read),
                 ('    MCAP record walk', t_walk)]
         rows += [(f'    decode + checks {topic}', t) for topic, t in decode.items()]
         rows += [('  simulation (input stream + advance_stream)', t_sim),

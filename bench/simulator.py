@@ -19,7 +19,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from g25_dynamics import beam, reduction, stepping  # noqa: E402
+from g25_dynamics import beam, kernel, reduction  # noqa: E402
 from g25_dynamics.joints import JOINT_NAMES  # noqa: E402
 from g25_dynamics.newmark import Newmark  # noqa: E402
 from g25_dynamics.params import load_params  # noqa: E402
@@ -84,26 +84,26 @@ def workload(params, seconds, telescope=False, everything=False):
     lo, hi = params.extension.retracted_length_m, params.extension.extended_length_m
     gravity = np.tile([0.0, 0.0, params.loads.gravity_m_s2], (t.size, 1))
     rows = [np.hstack([f, omega, gravity])]
-    kinds = [np.full(t.size, stepping.DECK)]
+    kinds = [np.full(t.size, kernel.DECK)]
     stamps = [t]
     if telescope or everything:
         tj = t[::20] - 1e-4
         out = (tj % 24.0) < 12.0
-        joints = np.full((tj.size, stepping.ROW), np.nan)
+        joints = np.full((tj.size, kernel.ROW), np.nan)
         joints[:, 2] = np.where(out, hi, lo)
         if everything:
             joints[:, 0] = np.where(out, 0.2, -0.2)
             joints[:, 1] = np.where(out, 1.2, 0.0)
         rows.append(joints)
-        kinds.append(np.full(tj.size, stepping.JOINTS))
+        kinds.append(np.full(tj.size, kernel.JOINTS))
         stamps.append(tj)
     if everything:
         tw = t[::20] - 2e-4
-        wind = np.zeros((tw.size, stepping.ROW))
+        wind = np.zeros((tw.size, kernel.ROW))
         wind[:, 0] = 12.0 + np.cumsum(np.random.default_rng(2).normal(0, 0.05, tw.size))
         wind[:, 1] = 3.0
         rows.append(wind)
-        kinds.append(np.full(tw.size, stepping.WIND))
+        kinds.append(np.full(tw.size, kernel.WIND))
         stamps.append(tw)
     stamps, kinds, rows = np.concatenate(stamps), np.concatenate(kinds), np.vstack(rows)
     order = np.argsort(stamps, kind='stable')
@@ -117,10 +117,10 @@ def per_message(params, config, inputs, seconds, start_length):
 
     def run():
         for t, kind, row in zip(stamps, kinds, rows):
-            if kind == stepping.DECK:
+            if kind == kernel.DECK:
                 sim.set_deck_motion(t, row[:3], row[3:6])
                 sim.advance(t)
-            elif kind == stepping.JOINTS:
+            elif kind == kernel.JOINTS:
                 sim.set_joints(t, {name: v for name, v in zip(JOINT_NAMES, row[:3])
                                    if not np.isnan(v)})
             else:

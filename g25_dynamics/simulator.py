@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from g25_dynamics import reduction, stepping
+from g25_dynamics import kernel, reduction
 from g25_dynamics.joints import JOINT_NAMES, LUFF, SLEW, TELESCOPE
 from g25_dynamics.newmark import Newmark
 
@@ -179,7 +179,7 @@ def gravity_readings(quaternions, gravity):
                                1 - 2 * (x * x + y * y)], axis=-1)
 
 
-boom_axes = stepping.boom_axes
+boom_axes = kernel.boom_axes
 
 
 def output_arrays(stamps, outputs):
@@ -360,7 +360,7 @@ class Simulator:
         v_loads, h_loads = self._static_loads()
         self._z_v = self.vertical.static_state(index, v_loads, joints['luff'])
         self._z_h = self.horizontal.static_state(index, h_loads, joints['slew'])
-        self._last = np.zeros(stepping.OUTPUTS)
+        self._last = np.zeros(kernel.OUTPUTS)
         self._last[:] = self._static_outputs(index, v_loads, h_loads)
 
     # -- state ------------------------------------------------------------------------------
@@ -395,18 +395,18 @@ class Simulator:
 
     def _static_outputs(self, index, v_loads, h_loads):
         (out_v, res_v, _, _, dw_v, _, _), (out_h, res_h, _, _, dw_h, _, _) = self._tables
-        v = stepping._plane_outputs(self._z_v, self.vertical.size, self.vertical.torque_driven,
+        v = kernel._plane_outputs(self._z_v, self.vertical.size, self.vertical.torque_driven,
                                     -1.0, out_v[index], res_v[index], v_loads)
-        h = stepping._plane_outputs(self._z_h, self.horizontal.size,
+        h = kernel._plane_outputs(self._z_h, self.horizontal.size,
                                     self.horizontal.torque_driven, 1.0, out_h[index],
                                     res_h[index], h_loads)
         if self.config.dead_weight:
             axes = boom_axes(self._drives[0, LUFF], self._drives[0, SLEW])
             origin, spacing = self._grid_geometry()
             length = self._drives[0, TELESCOPE]
-            v = v + stepping.dead_weight_outputs(dw_v, length, origin, spacing,
+            v = v + kernel.dead_weight_outputs(dw_v, length, origin, spacing,
                                                  float(self._deck[4] @ axes[2]))
-            h = h + stepping.dead_weight_outputs(dw_h, length, origin, spacing,
+            h = h + kernel.dead_weight_outputs(dw_h, length, origin, spacing,
                                                  float(self._deck[4] @ axes[0]))
         return [h[0], v[0], h[1], h[2], h[3], h[4], v[1], v[2], v[3]]
 
@@ -498,11 +498,11 @@ class Simulator:
         (out_v, res_v, up_v, down_v, dw_v, _, _), (out_h, res_h, up_h, down_h, dw_h, node_v,
                                                    node_w) = self._tables
         cfg = self.config
-        outputs = np.empty((stamps.size, stepping.OUTPUTS))
+        outputs = np.empty((stamps.size, kernel.OUTPUTS))
         origin, spacing = self._grid_geometry()
         start, resumed = 0, False
         while True:
-            status, start, speed_level, wind_level, index = stepping.advance_samples(
+            status, start, speed_level, wind_level, index = kernel.advance_samples(
                 stamps, kinds, rows, cfg.time_step_s, cfg.angular_acceleration_cutoff_hz,
                 cfg.speed_resolution_m_s, cfg.wind_resolution_m_s, self._drag_factor, origin,
                 spacing, self._scalars, self._flags, self._drives, self._deck, self._inertia,
@@ -511,9 +511,9 @@ class Simulator:
                 self.vertical.slot, self.horizontal.slot,
                 self.vertical.A, self.vertical.B, self.horizontal.A, self.horizontal.B, outputs,
                 self._last, start, resumed)
-            if status == stepping.OK:
+            if status == kernel.OK:
                 return outputs
-            plane = self.vertical if status == stepping.NEEDS_VERTICAL else self.horizontal
+            plane = self.vertical if status == kernel.NEEDS_VERTICAL else self.horizontal
             plane.add_transition(index, speed_level, wind_level, self._aero_per_level)
             resumed = True
 
@@ -521,10 +521,10 @@ class Simulator:
         """Integrate up to ``stamp_s`` (s) and return the :class:`Response` there."""
         stamp = self._check_stamp('advance', stamp_s, self.time_s)
         pending, self._pending = self._pending, None
-        stamps, kinds, rows = [stamp], [stepping.ADVANCE], [np.zeros(stepping.ROW)]
+        stamps, kinds, rows = [stamp], [kernel.ADVANCE], [np.zeros(kernel.ROW)]
         if pending is not None and pending[0] <= stamp:
             stamps.insert(0, pending[0])
-            kinds.insert(0, stepping.DECK)
+            kinds.insert(0, kernel.DECK)
             rows.insert(0, np.concatenate(pending[1:]))
         elif pending is not None:
             self._pending = pending
@@ -563,14 +563,14 @@ class Simulator:
         """
         stamps, kinds, rows = np.asarray(stamps_s, float), np.asarray(kinds), np.asarray(rows)
         lo, hi = np.array([joint_ranges(self.params)[name] for name in JOINT_NAMES]).T
-        names = {stepping.DECK: 'deck/imu', stepping.JOINTS: 'joint_commands',
-                 stepping.WIND: 'wind'}
-        last = {stepping.DECK: max(self._deck_time, self.time_s),
-                stepping.JOINTS: self._joint_time, stepping.WIND: self._wind_time}
-        fields = {stepping.DECK: (('linear_acceleration', slice(0, 3)),
+        names = {kernel.DECK: 'deck/imu', kernel.JOINTS: 'joint_commands',
+                 kernel.WIND: 'wind'}
+        last = {kernel.DECK: max(self._deck_time, self.time_s),
+                kernel.JOINTS: self._joint_time, kernel.WIND: self._wind_time}
+        fields = {kernel.DECK: (('linear_acceleration', slice(0, 3)),
                                   ('angular_velocity', slice(3, 6)),
                                   ('orientation', slice(6, 9))),
-                  stepping.WIND: (('vector', slice(0, 3)),)}
+                  kernel.WIND: (('vector', slice(0, 3)),)}
         bad = []
         for kind, name in names.items():
             mine = np.flatnonzero(kinds == kind)
@@ -584,7 +584,7 @@ class Simulator:
             for field_name, columns in fields.get(kind, ()):
                 for i in mine[~np.all(np.isfinite(rows[mine, columns]), axis=1)]:
                     bad.append((int(i), f'{name} sample {i}: {field_name} is not finite'))
-            if kind == stepping.JOINTS:
+            if kind == kernel.JOINTS:
                 targets, efforts = rows[mine, :3], rows[mine, 3:5]
                 outside = ~np.isnan(targets) & ~((targets >= lo) & (targets <= hi))
                 for k, j in zip(*np.nonzero(outside)):
@@ -598,8 +598,8 @@ class Simulator:
     def advance_stream(self, stamps_s, kinds, rows):
         """Apply input rows in order in one compiled call; outputs after each row (n, 9).
 
-        ``kinds`` are ``stepping.DECK``, ``JOINTS``, ``WIND`` or ``ADVANCE``, ``rows`` as
-        :data:`stepping.ROW` (deck rows from :meth:`deck_rows`). The same as calling
+        ``kinds`` are ``kernel.DECK``, ``JOINTS``, ``WIND`` or ``ADVANCE``, ``rows`` as
+        :data:`kernel.ROW` (deck rows from :meth:`deck_rows`). The same as calling
         ``set_deck_motion`` and ``advance``, ``set_joints``, ``set_wind`` row by row. Raises
         ValueError naming the first row :meth:`invalid_rows` refuses, before applying any.
         Output columns: tip x, tip z, tip twist, stress x and stress z at the base, the
@@ -607,14 +607,14 @@ class Simulator:
         """
         stamps = np.asarray(stamps_s, dtype=float).reshape(-1)
         kinds = np.asarray(kinds, dtype=np.int64).reshape(-1)
-        rows = np.ascontiguousarray(rows, dtype=float).reshape(stamps.size, stepping.ROW)
+        rows = np.ascontiguousarray(rows, dtype=float).reshape(stamps.size, kernel.ROW)
         bad = self.invalid_rows(stamps, kinds, rows)
         if bad:
             raise ValueError(bad[0][1])
         self._flush_pending()
         outputs = self._run(stamps, kinds, rows)
-        for kind, attr in ((stepping.DECK, '_deck_time'), (stepping.JOINTS, '_joint_time'),
-                           (stepping.WIND, '_wind_time')):
+        for kind, attr in ((kernel.DECK, '_deck_time'), (kernel.JOINTS, '_joint_time'),
+                           (kernel.WIND, '_wind_time')):
             mine = stamps[kinds == kind]
             if mine.size:
                 setattr(self, attr, float(mine[-1]))
@@ -632,7 +632,7 @@ class Simulator:
         """
         stamps = np.asarray(stamps_s, dtype=float).reshape(-1)
         rows = self.deck_rows(linear_accelerations, angular_velocities, orientations)
-        outputs = self.advance_stream(stamps, np.full(stamps.size, stepping.DECK), rows)
+        outputs = self.advance_stream(stamps, np.full(stamps.size, kernel.DECK), rows)
         return output_arrays(stamps, outputs)
 
     @staticmethod

@@ -16,7 +16,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64, Header
 
-from g25_monitor import seatrial, topics
+from g25_io import contract, seatrial
 
 JOINT_NAMES = ['luff', 'slew', 'telescope']
 
@@ -44,22 +44,22 @@ def wind_msg(stamp_ns, velocity):
         x=float(velocity[0]), y=float(velocity[1]), z=float(velocity[2])))
 
 
-_ORDER = {topics.JOINT_COMMANDS.name: 0, topics.WIND.name: 1, topics.DECK_IMU.name: 2}
+_ORDER = {contract.JOINT_COMMANDS.name: 0, contract.WIND.name: 1, contract.DECK_IMU.name: 2}
 
 
 def trial_inputs(start_s, duration_s, seed=0):
-    """``duration_s`` of a synthetic sea trial (``g25_monitor.seatrial``) from ``start_s`` as
+    """``duration_s`` of a synthetic sea trial (``g25_io.seatrial``) from ``start_s`` as
     ``[(topic, stamp_ns, msg)]`` in stamp order; at equal stamps joint commands and wind come
     before deck motion. The joints begin the transfer procedure at 5 s."""
     spec = seatrial.TrialSpec(duration_s=max(start_s + duration_s, 121.0), seed=seed)
     trial = seatrial.sample_trial(spec)
     stamp = lambda t: spec.start_ns + int(round(t * 1e9))  # noqa: E731
-    events = [(topics.DECK_IMU.name, stamp(t), imu_msg(stamp(t), a, w, q)) for t, a, w, q in
+    events = [(contract.DECK_IMU.name, stamp(t), imu_msg(stamp(t), a, w, q)) for t, a, w, q in
               zip(trial['imu_t'], trial['linear_acceleration'], trial['angular_velocity'],
                   trial['orientation'])]
-    events += [(topics.JOINT_COMMANDS.name, stamp(t), joint_msg(stamp(t), p))
+    events += [(contract.JOINT_COMMANDS.name, stamp(t), joint_msg(stamp(t), p))
                for t, p in zip(trial['joints_t'], trial['position'])]
-    events += [(topics.WIND.name, stamp(t), wind_msg(stamp(t), v))
+    events += [(contract.WIND.name, stamp(t), wind_msg(stamp(t), v))
                for t, v in zip(trial['wind_t'], trial['wind'])]
     lo, hi = stamp(start_s), stamp(start_s + duration_s)
     events = [e for e in events if lo <= e[1] < hi]
@@ -71,8 +71,8 @@ def offline_run(pipeline, events):
     """Feed ``events`` to a :class:`SimulatorPipeline` as the node does: the responses of
     the deck samples (None where refused or not due) and the refusals per reason."""
     responses, refused = [], {}
-    handlers = {topics.JOINT_COMMANDS.name: pipeline.joint_command,
-                topics.WIND.name: pipeline.wind, topics.DECK_IMU.name: pipeline.deck_imu}
+    handlers = {contract.JOINT_COMMANDS.name: pipeline.joint_command,
+                contract.WIND.name: pipeline.wind, contract.DECK_IMU.name: pipeline.deck_imu}
     from g25_monitor.pipeline import Rejected
     for topic, _, msg in events:
         try:
@@ -80,12 +80,12 @@ def offline_run(pipeline, events):
         except Rejected as exc:
             refused[exc.reason] = refused.get(exc.reason, 0) + 1
             out = None
-        if topic == topics.DECK_IMU.name:
+        if topic == contract.DECK_IMU.name:
             responses.append(out)
     return responses, refused
 
 
-def start_monitor(env, parameters, module='g25_monitor.monitor', log_path=None,
+def start_monitor(env, parameters, module='g25_monitor.nodes.monitor', log_path=None,
                   params_file=None):
     """Start ``python -m <module> --ros-args -p name:=value ... [--params-file FILE]``;
     stdout/stderr to log_path. A ``-p`` applies to every node of the process."""
@@ -130,24 +130,24 @@ class Harness:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pubs = {
-            topics.DECK_IMU.name: self.node.create_publisher(Imu, topics.DECK_IMU.name, 50),
-            topics.JOINT_COMMANDS.name: self.node.create_publisher(
-                JointState, topics.JOINT_COMMANDS.name, 10),
-            topics.WIND.name: self.node.create_publisher(Vector3Stamped, topics.WIND.name, 10),
+            contract.DECK_IMU.name: self.node.create_publisher(Imu, contract.DECK_IMU.name, 50),
+            contract.JOINT_COMMANDS.name: self.node.create_publisher(
+                JointState, contract.JOINT_COMMANDS.name, 10),
+            contract.WIND.name: self.node.create_publisher(Vector3Stamped, contract.WIND.name, 10),
         }
-        self.received = {t.name: [] for t in topics.OUTPUTS}
+        self.received = {t.name: [] for t in contract.OUTPUTS}
         self.lock = threading.Lock()
         self.subs = [
-            self.node.create_subscription(Vector3Stamped, topics.TIP_DEFLECTION.name,
-                                          self._keep(topics.TIP_DEFLECTION.name), reliable),
-            self.node.create_subscription(Vector3Stamped, topics.BASE_STRESS.name,
-                                          self._keep(topics.BASE_STRESS.name), reliable),
-            self.node.create_subscription(Float64, topics.DAMAGE.name,
-                                          self._keep(topics.DAMAGE.name), latched),
-            self.node.create_subscription(Float64, topics.REMAINING_LIFE.name,
-                                          self._keep(topics.REMAINING_LIFE.name), latched),
-            self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name,
-                                          self._keep(topics.DIAGNOSTICS.name), reliable),
+            self.node.create_subscription(Vector3Stamped, contract.TIP_DEFLECTION.name,
+                                          self._keep(contract.TIP_DEFLECTION.name), reliable),
+            self.node.create_subscription(Vector3Stamped, contract.BASE_STRESS.name,
+                                          self._keep(contract.BASE_STRESS.name), reliable),
+            self.node.create_subscription(Float64, contract.DAMAGE.name,
+                                          self._keep(contract.DAMAGE.name), latched),
+            self.node.create_subscription(Float64, contract.REMAINING_LIFE.name,
+                                          self._keep(contract.REMAINING_LIFE.name), latched),
+            self.node.create_subscription(DiagnosticArray, contract.DIAGNOSTICS.name,
+                                          self._keep(contract.DIAGNOSTICS.name), reliable),
         ]
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -171,7 +171,7 @@ class Harness:
     def statuses(self, node):
         """The diagnostic statuses received from ``node`` (its fully qualified name)."""
         with self.lock:
-            arrays = [arr for _, arr in self.received[topics.DIAGNOSTICS.name]]
+            arrays = [arr for _, arr in self.received[contract.DIAGNOSTICS.name]]
         return [s for arr in arrays for s in arr.status if s.name == node]
 
     def reset(self):
@@ -185,7 +185,7 @@ class Harness:
         for name in self.pubs:
             gids |= {bytes(i.endpoint_gid) for i in self.node.get_subscriptions_info_by_topic(
                 '/' + name) if i.node_name != self.node.get_name()}
-        for name in (topics.TIP_DEFLECTION.name, topics.BASE_STRESS.name):
+        for name in (contract.TIP_DEFLECTION.name, contract.BASE_STRESS.name):
             gids |= {bytes(i.endpoint_gid) for i in self.node.get_publishers_info_by_topic(
                 '/' + name)}
         return gids
@@ -211,8 +211,8 @@ class Harness:
         wait_until(lambda: all(matched(name, pub.get_subscription_count(), subscriptions)
                                for name, pub in self.pubs.items())
                    and all(matched(name, sub.get_publisher_count(), publishers)
-                           for name, sub in zip((topics.TIP_DEFLECTION.name,
-                                                 topics.BASE_STRESS.name), self.subs[:2])),
+                           for name, sub in zip((contract.TIP_DEFLECTION.name,
+                                                 contract.BASE_STRESS.name), self.subs[:2])),
                    timeout, 'the monitor to match the test publishers and subscribers')
         # Our writers may see the monitor's readers matched before those readers have matched
         # our writers; a best-effort sample sent in between is dropped by the reader. The
@@ -240,7 +240,7 @@ class Harness:
         does). A message is a ROS message or its CDR bytes. Returns the
         number of events published (``stop_after`` ends early)."""
         due = 0
-        base = self.count(topics.BASE_STRESS.name)
+        base = self.count(contract.BASE_STRESS.name)
         responses = iter(outputs_due)
         for n, (topic, stamp_ns, msg) in enumerate(events):
             if stop_after is not None and n >= stop_after:
@@ -250,13 +250,13 @@ class Harness:
             # A joint command or wind sample waits until the node has no deck sample queued:
             # the executor takes one message per subscription in turn, so it would overtake
             # queued deck samples and apply before its stamp (the replay applies it in order).
-            lag = window if topic == topics.DECK_IMU.name or not drain else 0
-            wait_until(lambda: self.count(topics.BASE_STRESS.name) - base >= due - lag,
+            lag = window if topic == contract.DECK_IMU.name or not drain else 0
+            wait_until(lambda: self.count(contract.BASE_STRESS.name) - base >= due - lag,
                        timeout, f'base stress {due - lag}')
-            if topic == topics.DECK_IMU.name:
+            if topic == contract.DECK_IMU.name:
                 due += next(responses) is not None
             self.pubs[topic].publish(msg)
-        wait_until(lambda: self.count(topics.BASE_STRESS.name) - base >= due, timeout,
+        wait_until(lambda: self.count(contract.BASE_STRESS.name) - base >= due, timeout,
                    f'all {due} base stress outputs')
         return len(events)
 

@@ -4,9 +4,9 @@ import shutil
 import numpy as np
 import pytest
 
-from g25_monitor import bagio, seatrial
+from g25_io import bags, seatrial
 
-TYPES = bagio.TYPESTORE.types
+TYPES = bags.TYPESTORE.types
 STORAGES = ('mcap', 'sqlite3')
 T0 = 1_700_000_000_000_000_000
 
@@ -26,21 +26,21 @@ def _header(stamp_ns, frame='deck'):
 
 def _imu_msg(stamp_ns, accel, frame='deck'):
     v3, q = TYPES['geometry_msgs/msg/Vector3'], TYPES['geometry_msgs/msg/Quaternion']
-    return TYPES[bagio.IMU_TYPE](_header(stamp_ns, frame), q(0.0, 0.0, 0.0, 1.0), np.zeros(9),
+    return TYPES[bags.IMU_TYPE](_header(stamp_ns, frame), q(0.0, 0.0, 0.0, 1.0), np.zeros(9),
                                  v3(0.01, 0.02, 0.03), np.zeros(9), v3(*accel), np.zeros(9))
 
 
-def _imu_topic(stamps, accels, topic=bagio.IMU_TOPIC, frame='deck'):
-    raws = [bagio.TYPESTORE.serialize_cdr(_imu_msg(s, a, frame), bagio.IMU_TYPE)
+def _imu_topic(stamps, accels, topic=bags.IMU_TOPIC, frame='deck'):
+    raws = [bags.TYPESTORE.serialize_cdr(_imu_msg(s, a, frame), bags.IMU_TYPE)
             for s, a in zip(stamps, accels)]
-    return topic, bagio.IMU_TYPE, bagio.SENSOR_QOS, np.asarray(stamps), raws
+    return topic, bags.IMU_TYPE, bags.SENSOR_QOS, np.asarray(stamps), raws
 
 
 def _joint_topic(stamps, names, positions, velocities=()):
-    raws = [bagio.TYPESTORE.serialize_cdr(TYPES[bagio.JOINT_TYPE](
+    raws = [bags.TYPESTORE.serialize_cdr(TYPES[bags.JOINT_TYPE](
         _header(s), list(names), np.asarray(p, float), np.asarray(velocities, float),
-        np.zeros(0)), bagio.JOINT_TYPE) for s, p in zip(stamps, positions)]
-    return bagio.JOINT_TOPIC, bagio.JOINT_TYPE, bagio.RELIABLE_QOS, np.asarray(stamps), raws
+        np.zeros(0)), bags.JOINT_TYPE) for s, p in zip(stamps, positions)]
+    return bags.JOINT_TOPIC, bags.JOINT_TYPE, bags.RELIABLE_QOS, np.asarray(stamps), raws
 
 
 def _stamps(n, rate_hz=200.0):
@@ -54,7 +54,7 @@ def _still(n):
 @pytest.mark.parametrize('storage', STORAGES)
 def test_generated_bag_reads_back_exactly(trial_bags, storage):
     root, spec, trials = trial_bags
-    trial, data = trials[storage], bagio.read_bag(root / storage)
+    trial, data = trials[storage], bags.read_bag(root / storage)
     assert data.warnings == []
     assert data.messages == {'deck/imu': trial['imu_t'].size,
                              'gangway/joint_commands': trial['joints_t'].size,
@@ -75,10 +75,10 @@ def test_generated_bag_reads_back_exactly(trial_bags, storage):
 def test_numpy_decode_equals_rosbags(trial_bags, storage):
     root, _, _ = trial_bags
     by_type = {}
-    for topic, msgtype, timestamp, raw in bagio.iter_raw([root / storage]):
+    for topic, msgtype, timestamp, raw in bags.iter_raw([root / storage]):
         by_type.setdefault(msgtype, []).append(raw)
-    imu = [bagio.TYPESTORE.deserialize_cdr(r, bagio.IMU_TYPE) for r in by_type[bagio.IMU_TYPE]]
-    stamp, values, frames, ok = bagio.decode_stamped(by_type[bagio.IMU_TYPE], 37)
+    imu = [bags.TYPESTORE.deserialize_cdr(r, bags.IMU_TYPE) for r in by_type[bags.IMU_TYPE]]
+    stamp, values, frames, ok = bags.decode_stamped(by_type[bags.IMU_TYPE], 37)
     assert ok.all() and frames == {'deck'}
     np.testing.assert_array_equal(
         stamp, [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in imu])
@@ -92,9 +92,9 @@ def test_numpy_decode_equals_rosbags(trial_bags, storage):
         [m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z] for m in imu])
     np.testing.assert_array_equal(values[:, 28:37], [m.linear_acceleration_covariance
                                                      for m in imu])
-    wind = [bagio.TYPESTORE.deserialize_cdr(r, bagio.VECTOR3_STAMPED_TYPE)
-            for r in by_type[bagio.VECTOR3_STAMPED_TYPE]]
-    _, values, _, ok = bagio.decode_stamped(by_type[bagio.VECTOR3_STAMPED_TYPE], 3)
+    wind = [bags.TYPESTORE.deserialize_cdr(r, bags.VECTOR3_STAMPED_TYPE)
+            for r in by_type[bags.VECTOR3_STAMPED_TYPE]]
+    _, values, _, ok = bags.decode_stamped(by_type[bags.VECTOR3_STAMPED_TYPE], 3)
     assert ok.all()
     np.testing.assert_array_equal(values, [[m.vector.x, m.vector.y, m.vector.z] for m in wind])
 
@@ -102,25 +102,25 @@ def test_numpy_decode_equals_rosbags(trial_bags, storage):
 def test_decode_handles_big_endian_and_other_frame_lengths():
     msgs = [_imu_msg(T0 + i, (i, -i, 9.81), frame) for i, frame in
             enumerate(['deck', 'd', 'a_longer_frame_id', '', 'deck'])]
-    raws = [bagio.TYPESTORE.serialize_cdr(m, bagio.IMU_TYPE, little_endian=i % 2 == 0)
+    raws = [bags.TYPESTORE.serialize_cdr(m, bags.IMU_TYPE, little_endian=i % 2 == 0)
             for i, m in enumerate(msgs)]
-    stamp, values, frames, ok = bagio.decode_stamped(raws, 37)
+    stamp, values, frames, ok = bags.decode_stamped(raws, 37)
     assert ok.all() and frames == {'deck', 'd', 'a_longer_frame_id', ''}
     np.testing.assert_array_equal(stamp, T0 + np.arange(5))
     np.testing.assert_array_equal(values[:, 25:28], [[i, -i, 9.81] for i in range(5)])
 
 
 def test_decode_rejects_a_wrong_layout():
-    raws = [bagio.TYPESTORE.serialize_cdr(_imu_msg(T0, (0, 0, 9.81)), bagio.IMU_TYPE)]
+    raws = [bags.TYPESTORE.serialize_cdr(_imu_msg(T0, (0, 0, 9.81)), bags.IMU_TYPE)]
     raws.append(bytes(raws[0])[:-8] + b'\0' * 16)
-    _, values, _, ok = bagio.decode_stamped(raws, 37)
+    _, values, _, ok = bags.decode_stamped(raws, 37)
     assert ok.tolist() == [True, False] and np.isnan(values[1]).all()
 
 
 def test_bare_mcap_file_and_relative_topic_names(tmp_path):
     bag = tmp_path / 'rel'
-    bagio.write_bag(bag, [_imu_topic(_stamps(50), _still(50), topic='deck/imu')], 'mcap')
-    data = bagio.read_bag(next(bag.glob('*.mcap')))
+    bags.write_bag(bag, [_imu_topic(_stamps(50), _still(50), topic='deck/imu')], 'mcap')
+    data = bags.read_bag(next(bag.glob('*.mcap')))
     assert data.imu.stamp_ns.size == 50 and data.messages['deck/imu'] == 50
     assert any('gangway/joint_commands' in w for w in data.warnings)
     assert any('wind' in w for w in data.warnings)
@@ -128,8 +128,8 @@ def test_bare_mcap_file_and_relative_topic_names(tmp_path):
 
 @pytest.mark.parametrize('storage', STORAGES)
 def test_bag_without_joint_topic(tmp_path, storage):
-    bagio.write_bag(tmp_path / 'b', [_imu_topic(_stamps(20), _still(20))], storage)
-    data = bagio.read_bag(tmp_path / 'b')
+    bags.write_bag(tmp_path / 'b', [_imu_topic(_stamps(20), _still(20))], storage)
+    data = bags.read_bag(tmp_path / 'b')
     assert data.joints is None and data.wind is None and data.imu.stamp_ns.size == 20
     assert any('no sensor_msgs/msg/JointState messages on topic gangway/joint_commands' in w
                for w in data.warnings)
@@ -137,12 +137,12 @@ def test_bag_without_joint_topic(tmp_path, storage):
 
 @pytest.mark.parametrize('storage', STORAGES)
 def test_unknown_message_type_on_a_topic(tmp_path, storage):
-    text = bagio.TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('hello'),
+    text = bags.TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('hello'),
                                          'std_msgs/msg/String')
-    topics = [(bagio.IMU_TOPIC, 'std_msgs/msg/String', bagio.SENSOR_QOS, [T0], [text]),
-              _joint_topic(_stamps(5, 20.0), bagio.JOINT_NAMES, [(0.0, 0.0, 16.0)] * 5)]
-    bagio.write_bag(tmp_path / 'b', topics, storage)
-    data = bagio.read_bag(tmp_path / 'b')
+    topics = [(bags.IMU_TOPIC, 'std_msgs/msg/String', bags.SENSOR_QOS, [T0], [text]),
+              _joint_topic(_stamps(5, 20.0), bags.JOINT_NAMES, [(0.0, 0.0, 16.0)] * 5)]
+    bags.write_bag(tmp_path / 'b', topics, storage)
+    data = bags.read_bag(tmp_path / 'b')
     assert data.imu is None and data.joints.stamp_ns.size == 5
     assert any('topic /deck/imu: message type std_msgs/msg/String instead of '
                'sensor_msgs/msg/Imu; 1 messages ignored' in w for w in data.warnings)
@@ -150,27 +150,27 @@ def test_unknown_message_type_on_a_topic(tmp_path, storage):
 
 @pytest.mark.parametrize('storage', STORAGES)
 def test_nothing_usable_raises_naming_the_file(tmp_path, storage):
-    text = bagio.TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('x'), 'std_msgs/msg/String')
-    bagio.write_bag(tmp_path / 'b', [('/chatter', 'std_msgs/msg/String', bagio.RELIABLE_QOS,
+    text = bags.TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('x'), 'std_msgs/msg/String')
+    bags.write_bag(tmp_path / 'b', [('/chatter', 'std_msgs/msg/String', bags.RELIABLE_QOS,
                                       [T0], [text])], storage)
     with pytest.raises(ValueError, match=str(tmp_path / 'b')):
-        bagio.read_bag(tmp_path / 'b')
+        bags.read_bag(tmp_path / 'b')
 
 
 def test_not_a_bag_raises_naming_the_file(tmp_path):
     with pytest.raises(ValueError, match='no metadata.yaml'):
-        bagio.read_bag(tmp_path)
+        bags.read_bag(tmp_path)
     (tmp_path / 'x.mcap').write_bytes(b'not an mcap file')
     with pytest.raises(ValueError, match='x.mcap: not an MCAP file'):
-        bagio.read_bag(tmp_path / 'x.mcap')
+        bags.read_bag(tmp_path / 'x.mcap')
 
 
 @pytest.mark.parametrize('storage', STORAGES)
 def test_stamps_going_backwards_are_dropped(tmp_path, storage):
     stamps = _stamps(10)
     stamps[6] = stamps[2]           # a jump back, then on as before
-    bagio.write_bag(tmp_path / 'b', [_imu_topic(stamps, _still(10))], storage)
-    data = bagio.read_bag(tmp_path / 'b')
+    bags.write_bag(tmp_path / 'b', [_imu_topic(stamps, _still(10))], storage)
+    data = bags.read_bag(tmp_path / 'b')
     assert data.imu.stamp_ns.tolist() == np.delete(stamps, 6).tolist()
     assert any('topic deck/imu: field header.stamp: 1 samples not later than an earlier one '
                'dropped (first at message' in w for w in data.warnings)
@@ -180,11 +180,11 @@ def test_stamps_going_backwards_are_dropped(tmp_path, storage):
 def test_nan_samples_are_dropped_and_named(tmp_path, storage):
     accels = _still(10)
     accels[4] = (np.nan, 0.0, 9.81)
-    joints = _joint_topic(_stamps(4, 20.0), bagio.JOINT_NAMES,
+    joints = _joint_topic(_stamps(4, 20.0), bags.JOINT_NAMES,
                           [(0.0, 0.0, 16.0), (np.nan, 0.1, 16.0), (0.0, 0.2, 16.0),
                            (np.nan, np.nan, np.nan)])
-    bagio.write_bag(tmp_path / 'b', [_imu_topic(_stamps(10), accels), joints], storage)
-    data = bagio.read_bag(tmp_path / 'b')
+    bags.write_bag(tmp_path / 'b', [_imu_topic(_stamps(10), accels), joints], storage)
+    data = bags.read_bag(tmp_path / 'b')
     assert data.imu.stamp_ns.size == 9 and np.isfinite(data.imu.linear_acceleration).all()
     assert any('topic deck/imu: field linear_acceleration: 1 non-finite samples dropped '
                '(first at message 4)' in w for w in data.warnings)
@@ -200,21 +200,21 @@ def test_joint_subsets_any_order_and_unknown_names(tmp_path, storage):
                           velocities=(0.5, 0.01))
     unknown = _joint_topic(_stamps(2, 20.0) + 10**9, ['telescope', 'luff', 'winch'],
                            [(17.0, 0.1, 5.0)] * 2)
-    bagio.write_bag(tmp_path / 'b', [subset], storage)
-    data = bagio.read_bag(tmp_path / 'b')
+    bags.write_bag(tmp_path / 'b', [subset], storage)
+    data = bags.read_bag(tmp_path / 'b')
     np.testing.assert_array_equal(data.joints.position[0], [0.1, np.nan, 17.0])
     np.testing.assert_array_equal(data.joints.velocity[0], [0.01, np.nan, 0.5])
     assert np.isnan(data.joints.effort).all()
     # Naming a joint that is not ours refuses the command whole, as the node does.
-    bagio.write_bag(tmp_path / 'c', [_imu_topic(_stamps(10), _still(10)), unknown], storage)
-    data = bagio.read_bag(tmp_path / 'c')
+    bags.write_bag(tmp_path / 'c', [_imu_topic(_stamps(10), _still(10)), unknown], storage)
+    data = bags.read_bag(tmp_path / 'c')
     assert data.joints is None
     assert any("2 messages naming unknown joints ['winch'] refused" in w for w in data.warnings)
 
 
 def test_truncated_mcap_keeps_intact_chunks(trial_bags, tmp_path):
     root, _, trials = trial_bags
-    full = bagio.read_bag(root / 'mcap')
+    full = bags.read_bag(root / 'mcap')
     source = next((root / 'mcap').glob('*.mcap')).read_bytes()
     rng = np.random.default_rng(0)
     cuts = sorted(rng.integers(len(source) // 4, len(source) - 1, size=3))
@@ -222,7 +222,7 @@ def test_truncated_mcap_keeps_intact_chunks(trial_bags, tmp_path):
         shutil.copytree(root / 'mcap', tmp_path / str(cut))
         file = next((tmp_path / str(cut)).glob('*.mcap'))
         file.write_bytes(source[:cut])
-        data = bagio.read_bag(tmp_path / str(cut))
+        data = bags.read_bag(tmp_path / str(cut))
         assert any(f'truncated at byte {cut}' in w or 'damaged record' in w
                    for w in data.warnings)
         n = data.imu.stamp_ns.size
@@ -241,18 +241,18 @@ def test_mcap_cut_inside_the_first_chunk_is_unusable(trial_bags, tmp_path):
     source = next((root / 'mcap').glob('*.mcap')).read_bytes()
     (tmp_path / 'cut.mcap').write_bytes(source[:200])
     with pytest.raises(ValueError, match='cut.mcap: no usable'):
-        bagio.read_bag(tmp_path / 'cut.mcap')
+        bags.read_bag(tmp_path / 'cut.mcap')
 
 
 def test_iter_raw_and_read_bags_merge_in_time_order(tmp_path):
     early, late = _stamps(40), _stamps(40) + 10**9 // 400     # interleaved
-    bagio.write_bag(tmp_path / 'a', [_imu_topic(late, _still(40))], 'sqlite3')
-    bagio.write_bag(tmp_path / 'b', [_imu_topic(early, _still(40))], 'mcap')
-    times = [t for _, _, t, _ in bagio.iter_raw([tmp_path / 'a', tmp_path / 'b'])]
+    bags.write_bag(tmp_path / 'a', [_imu_topic(late, _still(40))], 'sqlite3')
+    bags.write_bag(tmp_path / 'b', [_imu_topic(early, _still(40))], 'mcap')
+    times = [t for _, _, t, _ in bags.iter_raw([tmp_path / 'a', tmp_path / 'b'])]
     assert times == sorted(np.concatenate([early, late]).tolist())
-    topics = {topic for topic, _, _, _ in bagio.iter_raw([tmp_path / 'a'])}
-    assert topics == {bagio.IMU_TOPIC}
-    merged = bagio.read_bags([tmp_path / 'a', tmp_path / 'b'])
+    topics = {topic for topic, _, _, _ in bags.iter_raw([tmp_path / 'a'])}
+    assert topics == {bags.IMU_TOPIC}
+    merged = bags.read_bags([tmp_path / 'a', tmp_path / 'b'])
     assert merged.paths == [str(tmp_path / 'b'), str(tmp_path / 'a')]
     assert merged.imu.stamp_ns.tolist() == early.tolist() + late[late > early[-1]].tolist()
     assert merged.messages['deck/imu'] == 80
@@ -261,11 +261,11 @@ def test_iter_raw_and_read_bags_merge_in_time_order(tmp_path):
 
 def _joint_reference(raws):
     """decode_joint_states by rosbags' deserialize_cdr, message by message."""
-    n, column = len(raws), {name: i for i, name in enumerate(bagio.JOINT_NAMES)}
+    n, column = len(raws), {name: i for i, name in enumerate(bags.JOINT_NAMES)}
     stamp, values = np.zeros(n, dtype=np.int64), np.full((3, n, 3), np.nan)
     given, unknown, malformed = np.zeros((3, n, 3), dtype=bool), set(), []
     for i, raw in enumerate(raws):
-        msg = bagio.TYPESTORE.deserialize_cdr(raw, bagio.JOINT_TYPE)
+        msg = bags.TYPESTORE.deserialize_cdr(raw, bags.JOINT_TYPE)
         fields, names = (msg.position, msg.velocity, msg.effort), list(msg.name)
         if len(fields[0]) != len(names) or any(len(f) not in (0, len(names)) for f in fields[1:]):
             malformed.append(i)
@@ -281,10 +281,10 @@ def _joint_reference(raws):
 
 def test_numpy_joint_decode_equals_rosbags(trial_bags):
     root, _, _ = trial_bags
-    raws = [r for _, msgtype, _, r in bagio.iter_raw([root / 'mcap'])
-            if msgtype == bagio.JOINT_TYPE]
+    raws = [r for _, msgtype, _, r in bags.iter_raw([root / 'mcap'])
+            if msgtype == bags.JOINT_TYPE]
     rng = np.random.default_rng(3)
-    joint_state = TYPES[bagio.JOINT_TYPE]
+    joint_state = TYPES[bags.JOINT_TYPE]
     for i, (names, p, v, e, frame) in enumerate([
             (['luff', 'slew', 'telescope'], [0.1, 0.2, 17.0], [], [], ''),
             (['telescope', 'luff'], [18.0, -0.1], [0.5, 0.01], [1e5, 2e3], 'base'),
@@ -296,10 +296,10 @@ def test_numpy_joint_decode_equals_rosbags(trial_bags):
             ([], [], [], [], 'deck')]):
         for little in (True, False):
             stamp = _header(T0 + int(rng.integers(10**9)), frame)
-            raws.append(bagio.TYPESTORE.serialize_cdr(joint_state(
+            raws.append(bags.TYPESTORE.serialize_cdr(joint_state(
                 stamp, names, np.asarray(p, float), np.asarray(v, float), np.asarray(e, float)),
-                bagio.JOINT_TYPE, little_endian=little))
-    got, want = bagio.decode_joint_states(raws), _joint_reference(raws)
+                bags.JOINT_TYPE, little_endian=little))
+    got, want = bags.decode_joint_states(raws), _joint_reference(raws)
     assert set(got[3]) == want[3] == {'winch', 'luf'} and got[4] == want[4] and len(want[4]) == 4
     assert got[3]['luf'] == [len(raws) - 4, len(raws) - 3]  # the messages that name it
     keep = np.setdiff1d(np.arange(len(raws)), want[4])
@@ -310,8 +310,8 @@ def test_numpy_joint_decode_equals_rosbags(trial_bags):
 
 
 def test_joint_message_that_does_not_parse_is_malformed():
-    raw = bagio.TYPESTORE.serialize_cdr(TYPES[bagio.JOINT_TYPE](
-        _header(T0), ['luff'], np.array([0.1]), np.zeros(0), np.zeros(0)), bagio.JOINT_TYPE)
-    stamp, values, given, unknown, malformed = bagio.decode_joint_states(
+    raw = bags.TYPESTORE.serialize_cdr(TYPES[bags.JOINT_TYPE](
+        _header(T0), ['luff'], np.array([0.1]), np.zeros(0), np.zeros(0)), bags.JOINT_TYPE)
+    stamp, values, given, unknown, malformed = bags.decode_joint_states(
         [raw, raw[:-4], b'\x00\x01\x00\x00' + b'\xff' * 20])
     assert malformed == [1, 2] and values[0, 0, 0] == 0.1 and not given[:, 1:].any()

@@ -23,9 +23,9 @@ def test_colcon_build_installs_the_executables(tmp_path):
     prefix = tmp_path / 'install' / 'g25_monitor'
     site = next(prefix.glob('lib/python3*/site-packages'))
     (entry_points,) = site.glob('*.egg-info/entry_points.txt')
-    for name, target in (('simulator_node', 'g25_dynamics.simulator_node:main'),
-                         ('fatigue_node', 'g25_fatigue.fatigue_node:main'),
-                         ('monitor', 'g25_monitor.monitor:main')):
+    for name, target in (('simulator_node', 'g25_monitor.nodes.simulator_node:main'),
+                         ('fatigue_node', 'g25_monitor.nodes.fatigue_node:main'),
+                         ('monitor', 'g25_monitor.nodes.monitor:main')):
         script = prefix / 'lib' / 'g25_monitor' / name
         assert os.access(script, os.X_OK), script
         assert f"'console_scripts', '{name}'" in script.read_text()
@@ -40,8 +40,8 @@ def test_colcon_build_installs_the_executables(tmp_path):
                        cfile=str(tmp_path / 'launch.pyc'))
     # The installed modules import from the install prefix (not the source tree).
     check = subprocess.run(
-        [sys.executable, '-c', 'import g25_dynamics.simulator_node as s, '
-         'g25_fatigue.fatigue_node as f, g25_monitor.monitor as m; '
+        [sys.executable, '-c', 'import g25_monitor.nodes.simulator_node as s, '
+         'g25_monitor.nodes.fatigue_node as f, g25_monitor.nodes.monitor as m; '
          'print(s.__file__, f.__file__, m.__file__)'],
         cwd=tmp_path, env={**env, 'PYTHONPATH': str(site)}, capture_output=True, text=True,
         timeout=120)

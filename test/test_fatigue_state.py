@@ -133,9 +133,9 @@ def test_sigkill_at_random_moments_loses_at_most_the_last_checkpoint_interval(tm
             line = process.stdout.readline()
             assert line.startswith('at '), line
         process.send_signal(signal.SIGKILL)
-        rest = process.stdout.read().split('\n')
+        complete = process.stdout.read().split('\n')[:-1]  # a kill can cut the last line
         process.wait()
-        reported = int(([line for line in rest if line.startswith('at ')] or [line])[-1][3:])
+        reported = int(([line for line in complete if line.startswith('at ')] or [line])[-1][3:])
     out, _ = process.communicate(timeout=60)
     tag, samples, damage = out.strip().split('\n')[-1].split(' ', 2)
     assert tag == 'done' and int(samples) == worker.N_CHUNKS * worker.CHUNK

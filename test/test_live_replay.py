@@ -12,7 +12,7 @@ import yaml
 from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_monitor import bagio, replay, seatrial, topics
+from g25_io import bags, contract, replay, seatrial
 from g25_monitor.cli import main
 from ros_streams import Harness, start_monitor, stop, wait_until
 
@@ -38,10 +38,10 @@ def test_bag_played_with_clock_to_the_monitor_gives_the_offline_damage(ros_env, 
                                                                        capsys):
     end = SPEC.start_ns + int(PLAY_S * 1e9)
     bag = tmp_path / 'trial'
-    bagio.write_bag(bag, [(t, m, q, s[s < end], r[:np.sum(s < end)]) for t, m, q, s, r in
+    bags.write_bag(bag, [(t, m, q, s[s < end], r[:np.sum(s < end)]) for t, m, q, s, r in
                           seatrial.serialize_trial(seatrial.sample_trial(SPEC), SPEC)], 'mcap')
     events = [(topic.lstrip('/'), stamp, bytes(raw))
-              for topic, _, stamp, raw in bagio.iter_raw([bag])]
+              for topic, _, stamp, raw in bags.iter_raw([bag])]
     first, last = events[0][1], events[-1][1]
 
     harness = Harness('live_replay_harness')
@@ -60,7 +60,7 @@ def test_bag_played_with_clock_to_the_monitor_gives_the_offline_damage(ros_env, 
             {'luff': 0.0, 'slew': 0.0, 'telescope': params.extension.extended_length_m},
             progress=False)
         # Every deck sample gave its output, equal to the offline one.
-        stress = [m for _, m in harness.received[topics.BASE_STRESS.name]]
+        stress = [m for _, m in harness.received[contract.BASE_STRESS.name]]
         assert len(stress) == offline['messages']['deck/imu']
         np.testing.assert_array_equal(
             [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in stress],
@@ -70,17 +70,17 @@ def test_bag_played_with_clock_to_the_monitor_gives_the_offline_damage(ros_env, 
             np.column_stack([record.outputs['base_stress_x_pa'],
                              record.outputs['base_stress_z_pa']]), rtol=1e-9, atol=1e-6)
         assert offline['damage'] > 0
-        wait_until(lambda: harness.last(topics.DAMAGE.name) is not None and math.isclose(
-            harness.last(topics.DAMAGE.name).data, offline['damage'], rel_tol=1e-9), 20.0,
+        wait_until(lambda: harness.last(contract.DAMAGE.name) is not None and math.isclose(
+            harness.last(contract.DAMAGE.name).data, offline['damage'], rel_tol=1e-9), 20.0,
             f'the offline damage {offline["damage"]!r}')
-        assert harness.last(topics.REMAINING_LIFE.name).data == pytest.approx(
+        assert harness.last(contract.REMAINING_LIFE.name).data == pytest.approx(
             offline['remaining_life_years'], rel=1e-6)
         # Both nodes on sim time: their diagnostics since the stream are stamped in bag time.
         harness.reset()
-        wait_until(lambda: {s.name for _, a in harness.received[topics.DIAGNOSTICS.name]
+        wait_until(lambda: {s.name for _, a in harness.received[contract.DIAGNOSTICS.name]
                             for s in a.status} >= {'/simulator_node', '/fatigue_node'}, 10.0,
                    'diagnostics of both nodes')
-        for _, array in harness.received[topics.DIAGNOSTICS.name]:
+        for _, array in harness.received[contract.DIAGNOSTICS.name]:
             stamp = array.header.stamp.sec * 10**9 + array.header.stamp.nanosec
             assert first <= stamp <= last, (array.status[0].name, stamp)
         assert stop(monitor) == 0

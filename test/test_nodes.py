@@ -20,8 +20,8 @@ from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import load_state
-from g25_monitor import topics
-from g25_monitor.mcap_log import salvage_records
+from g25_io import contract
+from g25_io.mcap import salvage_records
 from g25_monitor.pipeline import FatiguePipeline, SimulatorPipeline
 from ros_streams import (Harness, imu_msg, joint_msg, offline_run, start_monitor, stop,
                          trial_inputs, wait_until)
@@ -29,7 +29,7 @@ from ros_streams import (Harness, imu_msg, joint_msg, offline_run, start_monitor
 INITIAL = {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0}
 SIM_PARAMS = {'length_spacing_m': 1.0, 'initial_telescope_m': 16.0, 'deck_stale_s': 0.5,
               'joint_stale_s': 5.0, 'diagnostics_period_s': 0.5, 'reject_log_period_s': 1.0}
-CONTRACT_TOPICS = {('/' + t.name).replace('//', '/') for t in topics.ALL}
+CONTRACT_TOPICS = {('/' + t.name).replace('//', '/') for t in contract.ALL}
 
 
 def offline_pipeline():
@@ -45,7 +45,7 @@ def fatigue_params(tmp_path):
 def with_invalid(events):
     """Insert one message of each kind of refusal into ``events`` (after the 100th)."""
     topic, stamp, _ = events[100]
-    jc, imu = topics.JOINT_COMMANDS.name, topics.DECK_IMU.name
+    jc, imu = contract.JOINT_COMMANDS.name, contract.DECK_IMU.name
     last_imu = max(s for t, s, _ in events[:101] if t == imu)
     bad = [(jc, stamp, joint_msg(stamp, [math.nan, 0.0, 16.0])),
            (jc, stamp, joint_msg(stamp, [1.0, 0.0, 16.0])),
@@ -60,8 +60,8 @@ def with_invalid(events):
 def assert_outputs_equal(received, responses):
     """Received tip deflection and base stress equal the offline responses (1e-9 relative)."""
     expected = [r for r in responses if r is not None]
-    tip = [m for _, m in received[topics.TIP_DEFLECTION.name]]
-    stress = [m for _, m in received[topics.BASE_STRESS.name]]
+    tip = [m for _, m in received[contract.TIP_DEFLECTION.name]]
+    stress = [m for _, m in received[contract.BASE_STRESS.name]]
     assert len(tip) == len(stress) == len(expected)
     stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in stress])
     np.testing.assert_array_equal(stamps, [r.stamp_s for r in expected])
@@ -79,11 +79,11 @@ def assert_close(a, b):
 
 def published_life(harness):
     """The last published (damage, remaining life)."""
-    return (harness.last(topics.DAMAGE.name).data, harness.last(topics.REMAINING_LIFE.name).data)
+    return (harness.last(contract.DAMAGE.name).data, harness.last(contract.REMAINING_LIFE.name).data)
 
 
 def fed_fatigue(pipeline, received):
-    for _, msg in received[topics.BASE_STRESS.name]:
+    for _, msg in received[contract.BASE_STRESS.name]:
         pipeline.base_stress_msg(msg)
     return pipeline
 
@@ -145,22 +145,22 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
                                for s in harness.statuses('/simulator_node')), 10.0,
                    'a stale-deck warning')
         values = {kv.key: kv.value for kv in harness.statuses('/simulator_node')[-1].values}
-        jc, imu = topics.JOINT_COMMANDS.name, topics.DECK_IMU.name
+        jc, imu = contract.JOINT_COMMANDS.name, contract.DECK_IMU.name
         assert values[f'{jc} rejected not_finite'] == '1'
         assert values[f'{jc} rejected out_of_range'] == '1'
         assert values[f'{jc} rejected unknown_joint'] == '1'
         assert values[f'{imu} rejected stamp_backwards'] == '1'
         assert values[f'{imu} rejected not_finite'] == '1'
-        assert values['outputs published'] == str(len(harness.received[topics.BASE_STRESS.name]))
+        assert values['outputs published'] == str(len(harness.received[contract.BASE_STRESS.name]))
         fatigue_values = {kv.key: kv.value for kv in harness.statuses('/fatigue_node')[-1].values}
         for spot in ('+x+z', '+x-z', '-x+z', '-x-z'):
             assert float(fatigue_values[f'hot spot {spot} cycles']) > 0
         # A late subscriber gets the last remaining life at once: transient local.
-        info = harness.node.get_publishers_info_by_topic('/' + topics.REMAINING_LIFE.name)
+        info = harness.node.get_publishers_info_by_topic('/' + contract.REMAINING_LIFE.name)
         assert [i.qos_profile.durability for i in info] == [DurabilityPolicy.TRANSIENT_LOCAL]
         late_node = rclpy.create_node('late_subscriber')
         got = []
-        late_node.create_subscription(Float64, topics.REMAINING_LIFE.name,
+        late_node.create_subscription(Float64, contract.REMAINING_LIFE.name,
                                       lambda m: got.append(m.data), QoSProfile(
                                           depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                           durability=DurabilityPolicy.TRANSIENT_LOCAL))
@@ -169,7 +169,7 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
             if got:
                 break
         late_node.destroy_node()
-        assert got and got[0] == harness.last(topics.REMAINING_LIFE.name).data
+        assert got and got[0] == harness.last(contract.REMAINING_LIFE.name).data
 
         # SIGKILL in the middle of the next stream.
         responses2, _ = offline_run(offline_pipeline(), seg1 + seg2)
@@ -194,8 +194,8 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
         harness.publish_clock(seg3[0][1])
         monitor = start_monitor(ros_env, {**parameters, 'use_sim_time': True}, log_path=log)
         harness.wait_connected(stale)
-        wait_until(lambda: harness.count(topics.DAMAGE.name) > 0, 20.0, 'the resumed damage')
-        assert harness.last(topics.DAMAGE.name).data == saved_damage
+        wait_until(lambda: harness.count(contract.DAMAGE.name) > 0, 20.0, 'the resumed damage')
+        assert harness.last(contract.DAMAGE.name).data == saved_damage
         responses3, _ = offline_run(offline_pipeline(), seg3)
         harness.stream(seg3, responses3, clock=True)
         assert_outputs_equal(harness.received, responses3)
@@ -204,8 +204,8 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
         wait_until(lambda: published_life(harness) == pytest.approx(
             (resumed.damage, resumed.remaining_life_years), rel=1e-9, abs=0.0), 10.0,
             'the damage and remaining life of the resumed run')
-        outputs_b = {'/' + topics.TIP_DEFLECTION.name: harness.count(topics.TIP_DEFLECTION.name),
-                     '/' + topics.BASE_STRESS.name: harness.count(topics.BASE_STRESS.name)}
+        outputs_b = {'/' + contract.TIP_DEFLECTION.name: harness.count(contract.TIP_DEFLECTION.name),
+                     '/' + contract.BASE_STRESS.name: harness.count(contract.BASE_STRESS.name)}
         assert stop(monitor) == 0
     finally:
         if monitor.poll() is None:
@@ -225,8 +225,8 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
     assert {k: counts_b[k] for k in input_counts(seg3)} == input_counts(seg3)
     assert {k: counts_b[k] for k in outputs_b} == outputs_b
     assert all(counts_b['/' + t.name.lstrip('/')] > 0
-               for t in (topics.DAMAGE, topics.REMAINING_LIFE, topics.DIAGNOSTICS))
-    imu_times = np.array(times_b['/' + topics.DECK_IMU.name])
+               for t in (contract.DAMAGE, contract.REMAINING_LIFE, contract.DIAGNOSTICS))
+    imu_times = np.array(times_b['/' + contract.DECK_IMU.name])
     assert seg3[0][1] <= imu_times.min() and imu_times.max() <= seg3[-1][1]
 
 
@@ -237,12 +237,12 @@ def test_corrupt_state_is_refused_until_an_operator_acts(ros_env, tmp_path):
     harness = Harness('corrupt_harness')
     try:
         for attempt, expected in (('first', 'moved aside'), ('second', 'lie beside it')):
-            node = start_monitor(ros_env, parameters, module='g25_fatigue.fatigue_node')
+            node = start_monitor(ros_env, parameters, module='g25_monitor.nodes.fatigue_node')
             try:
                 wait_until(lambda: any(expected in s.message and s.level == b'\x02'
                                        for s in harness.statuses('/fatigue_node')), 30.0,
                            f'the {attempt} refusal in /diagnostics')
-                assert harness.count(topics.DAMAGE.name) == 0
+                assert harness.count(contract.DAMAGE.name) == 0
             finally:
                 assert stop(node) == 0
             assert not state.exists()
@@ -250,11 +250,11 @@ def test_corrupt_state_is_refused_until_an_operator_acts(ros_env, tmp_path):
         (aside,) = tmp_path.glob('state.json.corrupt-*')
         assert aside.read_text() == '{"schema_version": 1, "sha256": "0", "state": {'
         node = start_monitor(ros_env, {**parameters, 'start_new_state': True},
-                             module='g25_fatigue.fatigue_node')
+                             module='g25_monitor.nodes.fatigue_node')
         try:
-            wait_until(lambda: harness.count(topics.DAMAGE.name) > 0, 30.0, 'a new damage')
-            assert harness.last(topics.DAMAGE.name).data == 0.0
-            assert harness.last(topics.REMAINING_LIFE.name).data == math.inf
+            wait_until(lambda: harness.count(contract.DAMAGE.name) > 0, 30.0, 'a new damage')
+            assert harness.last(contract.DAMAGE.name).data == 0.0
+            assert harness.last(contract.REMAINING_LIFE.name).data == math.inf
         finally:
             assert stop(node) == 0
         assert load_state(state, parse_sn_curve('B1')).samples == 0
@@ -267,8 +267,8 @@ def test_corrupt_state_is_refused_until_an_operator_acts(ros_env, tmp_path):
 def test_params_file_holds_the_declared_defaults(node):
     import yaml
 
-    from g25_dynamics.simulator_node import PARAMETERS as SIMULATOR
-    from g25_fatigue.fatigue_node import PARAMETERS as FATIGUE
+    from g25_monitor.nodes.simulator_node import PARAMETERS as SIMULATOR
+    from g25_monitor.nodes.fatigue_node import PARAMETERS as FATIGUE
     table = {'simulator_node': SIMULATOR, 'fatigue_node': FATIGUE}[node]
     path = Path(__file__).resolve().parents[1] / 'config' / 'monitor.yaml'
     values = yaml.safe_load(path.read_text())[node]['ros__parameters']

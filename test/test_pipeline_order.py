@@ -6,12 +6,12 @@ import pytest
 
 from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
-from g25_monitor import topics
+from g25_io import contract
 from g25_monitor.pipeline import Rejected, SimulatorPipeline
 from ros_streams import imu_msg, joint_msg, offline_run, trial_inputs, wind_msg
 
 INITIAL = {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0}
-DECK = topics.DECK_IMU.name
+DECK = contract.DECK_IMU.name
 
 
 def pipeline():
@@ -36,7 +36,7 @@ def overtaking(events, lead):
 def test_inputs_overtaking_queued_deck_samples_give_the_stamp_order_stream():
     # From 5 s the joints move (unstow, luff): every command changes the drive targets.
     events = trial_inputs(4.9, 3.0)
-    second = [i for i, e in enumerate(events) if e[0] == topics.JOINT_COMMANDS.name][1]
+    second = [i for i, e in enumerate(events) if e[0] == contract.JOINT_COMMANDS.name][1]
     events = events[second - 1:]  # from the deck sample just before a joint command
     arrived = overtaking(events, lead=8)
     # The first to arrive is a joint command stamped after the first deck sample.

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy import integrate, signal
 
-from g25_monitor import seatrial as st
+from g25_io import seatrial as st
 
 
 def test_jonswap_integrates_to_hs():

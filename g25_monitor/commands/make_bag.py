@@ -11,7 +11,7 @@ import dataclasses
 import math
 from pathlib import Path
 
-from g25_monitor import seatrial
+from g25_io import seatrial
 
 PRESETS = {
     'compensated': seatrial.TrialSpec(sea=seatrial.SeaState(1.5, 7.0, heading_deg=135.0)),

@@ -16,9 +16,9 @@ from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.miner import HOT_SPOTS, hot_spot_stresses
 from g25_fatigue.rainflow import rainflow_cycles
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_monitor import bagio, topics
-from g25_monitor.mcap_log import BagLog
-from g25_monitor.replay import timed_replay
+from g25_io import bags, contract
+from g25_io.mcap import BagLog
+from g25_io.replay import timed_replay
 
 
 def add_parser(subparsers):
@@ -38,9 +38,9 @@ def format_text(result):
     """The summary for a reader: what was replayed, peaks, damage and remaining life."""
     counts = result['messages']
     tip, stress = result['max_abs_tip_deflection_m'], result['max_abs_base_stress_pa']
-    bags = result['bag'] if isinstance(result['bag'], str) else ', '.join(result['bag'])
+    names = result['bag'] if isinstance(result['bag'], str) else ', '.join(result['bag'])
     return '\n'.join([
-        f'replayed {bags}: {result["duration_s"]:.1f} s of operation '
+        f'replayed {names}: {result["duration_s"]:.1f} s of operation '
         f'({counts.get("deck/imu", 0)} deck samples, '
         f'{counts.get("gangway/joint_commands", 0)} joint commands, '
         f'{counts.get("wind", 0)} wind) at {result["realtime_factor"]:.0f}x real time',
@@ -70,27 +70,27 @@ def run(args):
 def write_outputs(directory, paths, record):
     """The output bag (inputs as recorded, outputs stamped with their inputs) and the report."""
     directory.mkdir(parents=True, exist_ok=True)
-    contract = {t.name: t for t in topics.ALL}
+    contract = {t.name: t for t in contract.ALL}
     # Inputs as recorded, of the bags used, on the contract's topics with the contract's types
     # (a message of another type on an input topic is left out, as the replay left it out).
     messages = [(stamp, topic.lstrip('/'), raw)
-                for topic, msgtype, stamp, raw in bagio.iter_raw(record.bag.paths)
+                for topic, msgtype, stamp, raw in bags.iter_raw(record.bag.paths)
                 if topic.lstrip('/') in contract and contract[topic.lstrip('/')].type == msgtype]
     out, stamp_ns = record.outputs, record.stamp_ns
-    for topic, x, z in ((topics.TIP_DEFLECTION, 'tip_deflection_x_m', 'tip_deflection_z_m'),
-                        (topics.BASE_STRESS, 'base_stress_x_pa', 'base_stress_z_pa')):
+    for topic, x, z in ((contract.TIP_DEFLECTION, 'tip_deflection_x_m', 'tip_deflection_z_m'),
+                        (contract.BASE_STRESS, 'base_stress_x_pa', 'base_stress_z_pa')):
         vectors = np.column_stack([out[x], np.zeros(stamp_ns.size), out[z]])
-        raws = bagio.encode_stamped(stamp_ns, vectors, topics.BASE_FRAME)
+        raws = bags.encode_stamped(stamp_ns, vectors, contract.BASE_FRAME)
         messages += zip(stamp_ns.tolist(), [topic.name] * stamp_ns.size, raws)
-    for topic, values in ((topics.DAMAGE, record.damage),
-                          (topics.REMAINING_LIFE, record.remaining_life_years)):
-        raws = [bagio.TYPESTORE.serialize_cdr(bagio.TYPESTORE.types['std_msgs/msg/Float64'](
+    for topic, values in ((contract.DAMAGE, record.damage),
+                          (contract.REMAINING_LIFE, record.remaining_life_years)):
+        raws = [bags.TYPESTORE.serialize_cdr(bags.TYPESTORE.types['std_msgs/msg/Float64'](
             data=float(v)), 'std_msgs/msg/Float64') for v in values]
         messages += zip(record.damage_stamp_ns.tolist(), [topic.name] * values.size, raws)
     messages.sort(key=lambda m: m[0])
     names = {m[1] for m in messages}
     log = BagLog(directory / 'bag', [('/' + t.name.lstrip('/'), t.type, t.qos)
-                                     for t in topics.ALL if t.name in names],
+                                     for t in contract.ALL if t.name in names],
                  max_file_bytes=2**62, max_file_duration_s=1e12, chunk_bytes=1 << 20,
                  flush_period_s=1e9)
     for stamp, topic, raw in messages:

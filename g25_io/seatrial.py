@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
-from g25_monitor import bagio
-from g25_monitor.bagio import JOINT_NAMES
+from g25_io import bags
+from g25_io.bags import JOINT_NAMES
 
 G = 9.80665
 """Standard gravity (m/s^2)."""
@@ -550,41 +550,41 @@ def _stamps_ns(start_ns, t):
 
 
 def _header(stamp_ns):
-    types = bagio.TYPESTORE.types
+    types = bags.TYPESTORE.types
     sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
     return types['std_msgs/msg/Header'](types['builtin_interfaces/msg/Time'](sec, nsec),
-                                        bagio.FRAME_ID)
+                                        bags.FRAME_ID)
 
 
 def serialize_trial(trial, spec):
-    """CDR bytes of a trial per topic, as ``bagio.write_bag`` takes them.
+    """CDR bytes of a trial per topic, as ``bags.write_bag`` takes them.
 
     The log time of every message is its header stamp. The IMU covariances are diagonal,
     the variances of `ImuNoise` (the attitude variance for all three orientation axes).
     """
-    types, ser = bagio.TYPESTORE.types, bagio.TYPESTORE.serialize_cdr
+    types, ser = bags.TYPESTORE.types, bags.TYPESTORE.serialize_cdr
     vec, quat = types['geometry_msgs/msg/Vector3'], types['geometry_msgs/msg/Quaternion']
-    imu, joint, v3s = (types[bagio.IMU_TYPE], types[bagio.JOINT_TYPE],
-                       types[bagio.VECTOR3_STAMPED_TYPE])
+    imu, joint, v3s = (types[bags.IMU_TYPE], types[bags.JOINT_TYPE],
+                       types[bags.VECTOR3_STAMPED_TYPE])
     cov = [np.diag(np.full(3, s**2)).ravel() for s in
            (spec.noise.attitude_rad, spec.noise.gyro_rad_s, spec.noise.accel_m_s2)]
     imu_ns = _stamps_ns(spec.start_ns, trial['imu_t'])
     imu_raw = [ser(imu(_header(s), quat(*q), cov[0], vec(*w), cov[1], vec(*a), cov[2]),
-                   bagio.IMU_TYPE)
+                   bags.IMU_TYPE)
                for s, q, w, a in zip(imu_ns, trial['orientation'].tolist(),
                                      trial['angular_velocity'].tolist(),
                                      trial['linear_acceleration'].tolist())]
     joint_ns = _stamps_ns(spec.start_ns, trial['joints_t'])
     empty = np.zeros(0)
     joint_raw = [ser(joint(_header(s), list(JOINT_NAMES), np.asarray(p), np.asarray(v), empty),
-                     bagio.JOINT_TYPE)
+                     bags.JOINT_TYPE)
                  for s, p, v in zip(joint_ns, trial['position'], trial['velocity'])]
     wind_ns = _stamps_ns(spec.start_ns, trial['wind_t'])
-    wind_raw = [ser(v3s(_header(s), vec(*w)), bagio.VECTOR3_STAMPED_TYPE)
+    wind_raw = [ser(v3s(_header(s), vec(*w)), bags.VECTOR3_STAMPED_TYPE)
                 for s, w in zip(wind_ns, trial['wind'].tolist())]
-    return [(bagio.IMU_TOPIC, bagio.IMU_TYPE, bagio.SENSOR_QOS, imu_ns, imu_raw),
-            (bagio.JOINT_TOPIC, bagio.JOINT_TYPE, bagio.RELIABLE_QOS, joint_ns, joint_raw),
-            (bagio.WIND_TOPIC, bagio.VECTOR3_STAMPED_TYPE, bagio.RELIABLE_QOS, wind_ns, wind_raw)]
+    return [(bags.IMU_TOPIC, bags.IMU_TYPE, bags.SENSOR_QOS, imu_ns, imu_raw),
+            (bags.JOINT_TOPIC, bags.JOINT_TYPE, bags.RELIABLE_QOS, joint_ns, joint_raw),
+            (bags.WIND_TOPIC, bags.VECTOR3_STAMPED_TYPE, bags.RELIABLE_QOS, wind_ns, wind_raw)]
 
 
 def write_trial(path, spec, storage='mcap'):
@@ -595,5 +595,5 @@ def write_trial(path, spec, storage='mcap'):
     The trial dict of `sample_trial`.
     """
     trial = sample_trial(spec)
-    bagio.write_bag(path, serialize_trial(trial, spec), storage)
+    bags.write_bag(path, serialize_trial(trial, spec), storage)
     return trial

@@ -2,13 +2,14 @@
 
 The default way to run the monitor: ``ros2 run g25_monitor monitor --ros-args --params-file
 config/monitor.yaml``. Both nodes run on one rclpy EventsExecutor
-(:func:`g25_dynamics.simulator_node.spin`). SIGINT and SIGTERM end the spin; the fatigue state
+(:func:`g25_monitor.nodes.common.spin`). SIGINT and SIGTERM end the spin; the fatigue state
 is saved and the MCAP log closed on the way out.
 """
 import rclpy
 
-from g25_dynamics.simulator_node import SimulatorNode, spin
-from g25_fatigue.fatigue_node import FatigueNode
+from g25_monitor.nodes.common import spin
+from g25_monitor.nodes.fatigue_node import FatigueNode
+from g25_monitor.nodes.simulator_node import SimulatorNode
 
 
 def main(args=None):

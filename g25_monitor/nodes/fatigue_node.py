@@ -23,7 +23,7 @@ silently either. The MCAP log goes on meanwhile: it holds the base stress to rec
 
 The log: every contract topic, inputs and outputs, subscribed raw; each message's bytes are
 kept as received with their receipt time and written into a rosbag2 MCAP bag
-(:mod:`g25_monitor.mcap_log`) in one batch every ``log_flush_period_s``, the open chunk then
+(:mod:`g25_io.mcap`) in one batch every ``log_flush_period_s``, the open chunk then
 handed to the OS. Bags a killed process left behind in ``log_dir`` are repaired at start.
 """
 import dataclasses
@@ -38,12 +38,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64, Header
 
-from g25_dynamics.simulator_node import InputStats, declare_parameters, qos_profile, spin
+from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin
 from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import Checkpointer, StateFileError, load_state
-from g25_monitor import topics
-from g25_monitor.mcap_log import BagLog, new_bag_dir, recover_bag
+from g25_io import contract
+from g25_io.mcap import BagLog, new_bag_dir, recover_bag
 from g25_monitor.pipeline import FatiguePipeline, Rejected, stamp_to_s
 
 BATCH_SAMPLES = 50
@@ -115,15 +115,15 @@ class FatigueNode(Node):
         """Base-stress samples ``(stamp_s, sigma_x_pa, sigma_z_pa, stamp)`` not yet pushed."""
         self.ignored = 0
         self.checkpoints = 0
-        self.damage_pub = self.create_publisher(Float64, topics.DAMAGE.name,
-                                                qos_profile(topics.DAMAGE.qos))
-        self.life_pub = self.create_publisher(Float64, topics.REMAINING_LIFE.name,
-                                              qos_profile(topics.REMAINING_LIFE.qos))
-        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
-                                              qos_profile(topics.DIAGNOSTICS.qos))
+        self.damage_pub = self.create_publisher(Float64, contract.DAMAGE.name,
+                                                qos_profile(contract.DAMAGE.qos))
+        self.life_pub = self.create_publisher(Float64, contract.REMAINING_LIFE.name,
+                                              qos_profile(contract.REMAINING_LIFE.qos))
+        self.diag_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS.name,
+                                              qos_profile(contract.DIAGNOSTICS.qos))
         self.log = self._open_log() if p['log_enabled'] else None
-        self.create_subscription(Vector3Stamped, topics.BASE_STRESS.name, self.on_base_stress,
-                                 qos_profile(topics.BASE_STRESS.qos))
+        self.create_subscription(Vector3Stamped, contract.BASE_STRESS.name, self.on_base_stress,
+                                 qos_profile(contract.BASE_STRESS.qos))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['publish_period_s'], self.publish_life, clock=steady)
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics, clock=steady)
@@ -182,7 +182,7 @@ class FatigueNode(Node):
         self._log_pending = []
         """Messages received and not yet written: ``(topic, bytes, receipt time ns)``."""
         subscriptions = []
-        for topic in topics.ALL:
+        for topic in contract.ALL:
             spec = dataclasses.replace(topic.qos, depth=max(topic.qos.depth, 100))
             subscriptions.append((topic, self.create_subscription(
                 message_class(topic.type), topic.name, self._log_callback(topic.name),
@@ -274,7 +274,7 @@ class FatigueNode(Node):
             problems.append(f'{self.stats.window_rejected} samples refused')
         if problems and level == DiagnosticStatus.OK:
             level = DiagnosticStatus.WARN
-        values = self.stats.values(topics.BASE_STRESS.name, window, now)
+        values = self.stats.values(contract.BASE_STRESS.name, window, now)
         values += [('ignored (state refused)', str(self.ignored)),
                    ('state_path', str(self.state_path)),
                    ('checkpoints saved', str(self.checkpoints)),

@@ -11,21 +11,17 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
-from threadpoolctl import threadpool_limits
 
 from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
-from g25_monitor import topics
-from g25_monitor.pipeline import REASONS, Rejected, SimulatorPipeline, stamp_to_s
+from g25_io import contract
+from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin
+from g25_monitor.pipeline import Rejected, SimulatorPipeline
 
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
 """Edges of the deck callback time histogram since start (ms): 1 us to 10 s, 4 % per bin."""
@@ -82,56 +78,6 @@ PARAMETERS = {
 }
 
 
-def declare_parameters(node, table):
-    """Declare every parameter of ``table`` with its description and range; return the values."""
-    values = {}
-    for name, (default, description, bounds) in table.items():
-        descriptor = ParameterDescriptor(description=description)
-        if bounds is not None and isinstance(default, float):
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=float(bounds[0]), to_value=float(bounds[1]))]
-        elif bounds is not None:
-            descriptor.integer_range = [IntegerRange(from_value=bounds[0], to_value=bounds[1],
-                                                     step=1)]
-        values[name] = node.declare_parameter(name, default, descriptor).value
-    return values
-
-
-def qos_profile(spec):
-    """The rclpy QoS profile of a :class:`g25_monitor.topics.QosSpec`."""
-    return QoSProfile(
-        depth=spec.depth,
-        reliability=ReliabilityPolicy.RELIABLE if spec.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
-                    else DurabilityPolicy.VOLATILE))
-
-
-class InputStats:
-    """Counters of one input topic for ``/diagnostics``."""
-
-    def __init__(self):
-        self.received = 0
-        self.rejected = dict.fromkeys(REASONS, 0)
-        self.window = 0
-        self.window_rejected = 0
-        self.last_receipt = None
-        self.last_stamp = None
-        """Stamp (``builtin_interfaces/Time``) of the last accepted message, or None."""
-
-    def values(self, prefix, window_s, now):
-        rejected = sum(self.rejected.values())
-        pairs = [(f'{prefix} rate_hz', f'{self.window / window_s:.1f}'),
-                 (f'{prefix} received', str(self.received)),
-                 (f'{prefix} rejected', str(rejected))]
-        pairs += [(f'{prefix} rejected {reason}', str(n)) for reason, n in self.rejected.items()]
-        age = 'never' if self.last_receipt is None else f'{now - self.last_receipt:.3f}'
-        pairs.append((f'{prefix} age_s', age))
-        pairs.append((f'{prefix} last_stamp_s', 'none' if self.last_stamp is None
-                      else f'{stamp_to_s(self.last_stamp):.9f}'))
-        self.window = self.window_rejected = 0
-        return pairs
-
-
 class SimulatorNode(Node):
     """Feeds the contract's inputs to the simulator and publishes its outputs."""
 
@@ -155,13 +101,13 @@ class SimulatorNode(Node):
              'telescope': p['initial_telescope_m']},
             output_period_s=1.0 / rate if rate > 0 else 0.0,
             constant_wind=(p['wind_x_m_s'], p['wind_y_m_s'], p['wind_z_m_s']))
-        self.tip_pub = self.create_publisher(Vector3Stamped, topics.TIP_DEFLECTION.name,
-                                             qos_profile(topics.TIP_DEFLECTION.qos))
-        self.stress_pub = self.create_publisher(Vector3Stamped, topics.BASE_STRESS.name,
-                                                qos_profile(topics.BASE_STRESS.qos))
-        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
-                                              qos_profile(topics.DIAGNOSTICS.qos))
-        self.stats = {t.name: InputStats() for t in topics.INPUTS}
+        self.tip_pub = self.create_publisher(Vector3Stamped, contract.TIP_DEFLECTION.name,
+                                             qos_profile(contract.TIP_DEFLECTION.qos))
+        self.stress_pub = self.create_publisher(Vector3Stamped, contract.BASE_STRESS.name,
+                                                qos_profile(contract.BASE_STRESS.qos))
+        self.diag_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS.name,
+                                              qos_profile(contract.DIAGNOSTICS.qos))
+        self.stats = {t.name: InputStats() for t in contract.INPUTS}
         self.callback_times = []
         self.callback_histogram = np.zeros(CALLBACK_BINS_MS.size - 1, dtype=np.int64)
         """Deck callback times since start, counted in the bins of CALLBACK_BINS_MS."""
@@ -169,16 +115,16 @@ class SimulatorNode(Node):
         self._steady = time.monotonic
         self._last_diag = self._steady()
         # The two output messages, filled in place for every deck sample (publish copies).
-        self._tip = Vector3Stamped(header=Header(frame_id=topics.BASE_FRAME))
-        self._stress = Vector3Stamped(header=Header(frame_id=topics.BASE_FRAME))
+        self._tip = Vector3Stamped(header=Header(frame_id=contract.BASE_FRAME))
+        self._stress = Vector3Stamped(header=Header(frame_id=contract.BASE_FRAME))
         self.inputs = {
-            topics.JOINT_COMMANDS.name: self.create_subscription(
-                JointState, topics.JOINT_COMMANDS.name, self.on_joints,
-                qos_profile(topics.JOINT_COMMANDS.qos)),
-            topics.WIND.name: self.create_subscription(
-                Vector3Stamped, topics.WIND.name, self.on_wind, qos_profile(topics.WIND.qos)),
-            topics.DECK_IMU.name: self.create_subscription(
-                Imu, topics.DECK_IMU.name, self.on_imu, qos_profile(topics.DECK_IMU.qos)),
+            contract.JOINT_COMMANDS.name: self.create_subscription(
+                JointState, contract.JOINT_COMMANDS.name, self.on_joints,
+                qos_profile(contract.JOINT_COMMANDS.qos)),
+            contract.WIND.name: self.create_subscription(
+                Vector3Stamped, contract.WIND.name, self.on_wind, qos_profile(contract.WIND.qos)),
+            contract.DECK_IMU.name: self.create_subscription(
+                Imu, contract.DECK_IMU.name, self.on_imu, qos_profile(contract.DECK_IMU.qos)),
         }
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -200,14 +146,14 @@ class SimulatorNode(Node):
         return result
 
     def on_joints(self, msg):
-        self._accept(topics.JOINT_COMMANDS.name, msg, self.pipeline.joint_command)
+        self._accept(contract.JOINT_COMMANDS.name, msg, self.pipeline.joint_command)
 
     def on_wind(self, msg):
-        self._accept(topics.WIND.name, msg, self.pipeline.wind)
+        self._accept(contract.WIND.name, msg, self.pipeline.wind)
 
     def on_imu(self, msg):
         start = time.perf_counter()
-        response = self._accept(topics.DECK_IMU.name, msg, self.pipeline.deck_imu)
+        response = self._accept(contract.DECK_IMU.name, msg, self.pipeline.deck_imu)
         if response is not None:
             tip, stress = self._tip, self._stress
             tip.header.stamp = stress.header.stamp = msg.header.stamp
@@ -222,8 +168,8 @@ class SimulatorNode(Node):
         now = self._steady()
         window = max(now - self._last_diag, 1e-9)
         self._last_diag = now
-        deck = self.stats[topics.DECK_IMU.name]
-        joints = self.stats[topics.JOINT_COMMANDS.name]
+        deck = self.stats[contract.DECK_IMU.name]
+        joints = self.stats[contract.JOINT_COMMANDS.name]
         problems = []
         if deck.last_receipt is None:
             problems.append('no deck motion yet')
@@ -282,29 +228,6 @@ class SimulatorNode(Node):
             values=[KeyValue(key=k, value=v) for k, v in values])
         self.diag_pub.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
                                               status=[status]))
-
-
-def spin(*nodes):
-    """Run ``nodes`` on one rclpy EventsExecutor until SIGINT, SIGTERM or shutdown.
-
-    The EventsExecutor takes each message as DDS delivers it, in arrival order, instead of
-    rebuilding a wait set of every subscription, timer and service per message: half the CPU
-    of the SingleThreadedExecutor at 200 Hz. Its ``spin()`` of this rclpy does not return on
-    SIGINT, so it is spun once at a time while the context is valid. BLAS runs on one thread
-    meanwhile: the per-message linear algebra is tiny, and after each of the simulator's
-    occasional refactorizations OpenBLAS's idle worker threads would spin (6 % of a core).
-    """
-    executor = EventsExecutor()
-    for node in nodes:
-        executor.add_node(node)
-    try:
-        with threadpool_limits(limits=1, user_api='blas'):
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=1.0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
 
 
 def main(args=None):

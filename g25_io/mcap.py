@@ -36,7 +36,7 @@ _TRUNCATED = (McapError, ValueError, EOFError, struct.error)
 
 
 def qos_profiles(qos):
-    """The rosbag2 (metadata v9) offered-QoS list of a :class:`g25_monitor.topics.QosSpec`."""
+    """The rosbag2 (metadata v9) offered-QoS list of a :class:`g25_io.contract.QosSpec`."""
     return [{
         'history': 'keep_last',
         'depth': qos.depth,

@@ -15,10 +15,10 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from g25_dynamics import stepping
+from g25_dynamics import kernel
 from g25_dynamics.simulator import Simulator, output_arrays
 from g25_fatigue.miner import MinerAccumulator
-from g25_monitor import bagio
+from g25_io import bags
 
 DAMAGE_PERIOD_S = 1.0
 """Stamp time between damage and remaining-life records (s), as the fatigue node publishes."""
@@ -42,10 +42,10 @@ class ReplayRecord:
     damage: np.ndarray
     remaining_life_years: np.ndarray
     accumulator: MinerAccumulator
-    bag: bagio.BagData
+    bag: bags.BagData
 
 
-_PRIORITY = {stepping.JOINTS: 0, stepping.WIND: 1, stepping.DECK: 2}
+_PRIORITY = {kernel.JOINTS: 0, kernel.WIND: 1, kernel.DECK: 2}
 """Order of inputs with the same stamp: joint commands, wind, then the deck sample."""
 
 
@@ -54,19 +54,19 @@ def input_stream(sim, data):
 
     Returns (stamp_ns, kinds, rows, topic message index) per row.
     """
-    parts = [(data.imu.stamp_ns, stepping.DECK,
+    parts = [(data.imu.stamp_ns, kernel.DECK,
               sim.deck_rows(data.imu.linear_acceleration, data.imu.angular_velocity,
                             data.imu.orientation))]
     if data.joints is not None:
         n = data.joints.stamp_ns.size
-        joints = np.full((n, stepping.ROW), np.nan)
+        joints = np.full((n, kernel.ROW), np.nan)
         joints[:, :3], joints[:, 3:5] = data.joints.position, data.joints.effort[:, :2]
-        parts.append((data.joints.stamp_ns, stepping.JOINTS, joints))
+        parts.append((data.joints.stamp_ns, kernel.JOINTS, joints))
     if data.wind is not None:
         n = data.wind.stamp_ns.size
-        wind = np.zeros((n, stepping.ROW))
+        wind = np.zeros((n, kernel.ROW))
         wind[:, :3] = data.wind.velocity
-        parts.append((data.wind.stamp_ns, stepping.WIND, wind))
+        parts.append((data.wind.stamp_ns, kernel.WIND, wind))
     stamp_ns = np.concatenate([p[0] for p in parts])
     kinds = np.concatenate([np.full(p[0].size, p[1]) for p in parts])
     rows = np.concatenate([p[2] for p in parts])
@@ -82,7 +82,7 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     refuses (a joint command out of range, say) are left out, each with a line in
     ``record.bag.warnings``, as the node refuses them.
     """
-    data = bagio.read_bags(paths)
+    data = bags.read_bags(paths)
     if data.imu is None:
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
@@ -93,22 +93,22 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     stamp_ns, kinds, rows, index = input_stream(sim, data)
     stamps = stamp_seconds(stamp_ns)
     keep = np.ones(stamps.size, dtype=bool)
-    topic = {stepping.DECK: 'deck/imu', stepping.JOINTS: 'gangway/joint_commands',
-             stepping.WIND: 'wind'}
+    topic = {kernel.DECK: 'deck/imu', kernel.JOINTS: 'gangway/joint_commands',
+             kernel.WIND: 'wind'}
     for row, message in sim.invalid_rows(stamps, kinds, rows):
         if keep[row]:
             data.warnings.append(f'topic {topic[kinds[row]]}: message {index[row]} refused: '
                                  f'{message}')
         keep[row] = False
     stamp_ns, kinds, rows, stamps = stamp_ns[keep], kinds[keep], rows[keep], stamps[keep]
-    outputs = np.empty((stamps.size, stepping.OUTPUTS))
+    outputs = np.empty((stamps.size, kernel.OUTPUTS))
     with tqdm(total=stamps.size, unit='msg', desc='replay', disable=not progress,
               leave=False) as bar:
         for lo in range(0, stamps.size, CHUNK_ROWS):
             hi = min(lo + CHUNK_ROWS, stamps.size)
             outputs[lo:hi] = sim.advance_stream(stamps[lo:hi], kinds[lo:hi], rows[lo:hi])
             bar.update(hi - lo)
-    deck = kinds == stepping.DECK
+    deck = kinds == kernel.DECK
     series = output_arrays(stamps[deck], outputs[deck])
     acc = MinerAccumulator(curve, hysteresis_pa)
     damage_t, damage, life = count_damage(acc, stamps[deck], stamp_ns[deck], series)
