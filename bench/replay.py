@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from g25_dynamics import kernel, simulator
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import Simulator, SimulatorConfig
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, replay, seatrial
+from g25_io.params_file import load_params
 
 TARGET, FLOOR = 1000.0, 200.0
 """Issue 6: at least 200x real time for the whole pipeline, target 1000x."""

@@ -22,8 +22,8 @@ import numpy as np  # noqa: E402
 from g25_dynamics import beam, kernel, reduction  # noqa: E402
 from g25_dynamics.joints import JOINT_NAMES  # noqa: E402
 from g25_dynamics.newmark import Newmark  # noqa: E402
-from g25_dynamics.params import load_params  # noqa: E402
 from g25_dynamics.simulator import Simulator, SimulatorConfig  # noqa: E402
+from g25_io.params_file import load_params  # noqa: E402
 
 RATE_HZ = 200.0
 

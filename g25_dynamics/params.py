@@ -1,14 +1,13 @@
-"""Gangway parameters: the typed schema of ``config/g25.yaml`` and its loader.
+"""Gangway parameters: the typed schema of ``config/g25.yaml`` and its checks.
 
-Every value is SI. The loader refuses a missing or unknown key, a non-finite number, a
-non-positive stiffness, mass, length or inertia, and lengths that do not make a telescoping
-gangway; each message names the file and the key.
+Every value is SI. :func:`params_from_dict` refuses a missing or unknown key, a non-finite
+number, a non-positive stiffness, mass, length or inertia, and lengths that do not make a
+telescoping gangway; each message names the source (the file) and the key. Reading the YAML
+file is :mod:`g25_io.params_file` (``load_params``, ``default_params_path``): the physics
+imports only the standard library, numpy, scipy and numba.
 """
 from dataclasses import dataclass, fields
 import math
-from pathlib import Path
-
-import yaml
 
 
 class ParameterError(ValueError):
@@ -194,28 +193,3 @@ def params_from_dict(data, source='<dict>'):
     _check_consistency(params, source)
     return params
 
-
-def default_params_path():
-    """Path of the bundled ``config/g25.yaml``: the source tree's, else the installed share one."""
-    here = Path(__file__).resolve().parent
-    source_tree = here.parent / 'config' / 'g25.yaml'
-    if source_tree.is_file() or len(here.parents) < 4:
-        return source_tree
-    # Installed: <prefix>/lib/pythonX.Y/site-packages/g25_dynamics -> <prefix>/share/g25_monitor
-    return here.parents[3] / 'share' / 'g25_monitor' / 'config' / 'g25.yaml'
-
-
-def load_params(path=None):
-    """Load and validate a gangway parameter file (default: the bundled ``config/g25.yaml``)."""
-    path = Path(path) if path is not None else default_params_path()
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ParameterError(f'{path}: cannot read parameter file ({exc.strerror})') from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        line = f' at line {mark.line + 1}' if mark is not None else ''
-        raise ParameterError(f'{path}: not valid YAML{line}') from None
-    return params_from_dict(data, str(path))

@@ -13,7 +13,7 @@ import sys
 
 from threadpoolctl import threadpool_limits
 
-from g25_dynamics.params import default_params_path
+from g25_io.params_file import default_params_path
 from g25_monitor.commands import make_bag, modes, rainflow, replay, simulate
 
 COMMANDS = (modes, rainflow, simulate, replay, make_bag)

@@ -9,7 +9,7 @@ import scipy.linalg
 import scipy.optimize
 
 from g25_dynamics import beam, elements
-from g25_dynamics.params import load_params
+from g25_io.params_file import load_params
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 PARAMS = load_params(CONFIG / 'g25.yaml')

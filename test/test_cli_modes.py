@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from g25_dynamics import beam
-from g25_dynamics.params import load_params
+from g25_io.params_file import load_params
 from g25_monitor import cli
 
 ROOT = Path(__file__).resolve().parent.parent

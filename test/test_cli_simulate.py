@@ -8,7 +8,7 @@ import pytest
 
 from g25_dynamics import cases
 from g25_dynamics.damping import identify_damping
-from g25_dynamics.params import load_params
+from g25_io.params_file import load_params
 from g25_monitor.cli import main
 
 PARAMS = load_params()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from g25_dynamics import beam, damping
-from g25_dynamics.params import load_params
+from g25_io.params_file import load_params
 
 OMEGA_N = 5.94   # rad/s, about the first vertical mode of the extended gangway
 ZETA = 0.026     # the thesis's free-decay damping ratio

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, contract, replay, seatrial
+from g25_io.params_file import load_params
 from g25_monitor.cli import main
 from ros_streams import Harness, start_monitor, stop, wait_until
 

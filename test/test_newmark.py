@@ -9,8 +9,8 @@ import pytest
 
 from g25_dynamics import beam, reduction
 from g25_dynamics.newmark import Newmark, integrate_rk45
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
+from g25_io.params_file import load_params
 
 PARAMS = load_params()
 DT = SimulatorConfig().time_step_s

@@ -15,13 +15,13 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import Float64
 
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import load_state
 from g25_io import contract
 from g25_io.mcap import salvage_records
+from g25_io.params_file import load_params
 from g25_monitor.pipeline import FatiguePipeline, SimulatorPipeline
 from ros_streams import (Harness, imu_msg, joint_msg, offline_run, start_monitor, stop,
                          trial_inputs, wait_until)

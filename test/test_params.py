@@ -1,11 +1,13 @@
-"""The gangway parameter loader (g25_dynamics.params): shipped files and every refusal."""
+"""The gangway parameter loader (g25_dynamics.params, g25_io.params_file): shipped files and
+every refusal."""
 import copy
 from pathlib import Path
 
 import pytest
 import yaml
 
-from g25_dynamics.params import ParameterError, default_params_path, load_params, params_from_dict
+from g25_dynamics.params import ParameterError, params_from_dict
+from g25_io.params_file import default_params_path, load_params
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 RAW = yaml.safe_load((CONFIG / 'g25.yaml').read_text())

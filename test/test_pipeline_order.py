@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
 from g25_io import contract
+from g25_io.params_file import load_params
 from g25_monitor.pipeline import Rejected, SimulatorPipeline
 from ros_streams import imu_msg, joint_msg, offline_run, trial_inputs, wind_msg
 

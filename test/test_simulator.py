@@ -14,8 +14,8 @@ import pytest
 import scipy.integrate
 
 from g25_dynamics import beam, damping, elements, reduction
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import Simulator, SimulatorConfig
+from g25_io.params_file import load_params
 
 PARAMS = load_params()
 G = PARAMS.loads.gravity_m_s2

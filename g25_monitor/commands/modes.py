@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from g25_dynamics import beam
-from g25_dynamics.params import load_params
+from g25_io.params_file import load_params
 from g25_monitor.commands.arguments import parse_length
 
 SWEEP_STEP_M = 0.5

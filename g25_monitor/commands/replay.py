@@ -11,13 +11,13 @@ import sys
 
 import numpy as np
 
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.miner import HOT_SPOTS, hot_spot_stresses
 from g25_fatigue.rainflow import rainflow_cycles
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, contract
 from g25_io.mcap import BagLog
+from g25_io.params_file import load_params
 from g25_io.replay import timed_replay
 
 

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from g25_dynamics import cases
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
+from g25_io.params_file import load_params
 from g25_monitor.commands.arguments import parse_length
 
 CSV_COLUMNS = ('time_s', 'tip_x_m', 'tip_z_m', 'tip_torsion_rad', 'base_stress_x_pa',

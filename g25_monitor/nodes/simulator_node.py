@@ -17,9 +17,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
-from g25_dynamics.params import load_params
 from g25_dynamics.simulator import SimulatorConfig
 from g25_io import contract
+from g25_io.params_file import load_params
 from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin
 from g25_monitor.pipeline import Rejected, SimulatorPipeline
 

@@ -1,0 +1,38 @@
+"""Reading a gangway parameter file (YAML, the schema of ``config/g25.yaml``).
+
+The schema and every check live in :mod:`g25_dynamics.params` (standard library only); this
+module reads the file, parses the YAML and hands the mapping to
+:func:`g25_dynamics.params.params_from_dict`. Every refusal is a
+:class:`~g25_dynamics.params.ParameterError` naming the file (and the key).
+"""
+from pathlib import Path
+
+import yaml
+
+from g25_dynamics.params import ParameterError, params_from_dict
+
+
+def default_params_path():
+    """Path of the bundled ``config/g25.yaml``: the source tree's, else the installed share one."""
+    here = Path(__file__).resolve().parent
+    source_tree = here.parent / 'config' / 'g25.yaml'
+    if source_tree.is_file() or len(here.parents) < 4:
+        return source_tree
+    # Installed: <prefix>/lib/pythonX.Y/site-packages/g25_io -> <prefix>/share/g25_monitor
+    return here.parents[3] / 'share' / 'g25_monitor' / 'config' / 'g25.yaml'
+
+
+def load_params(path=None):
+    """Load and validate a gangway parameter file (default: the bundled ``config/g25.yaml``)."""
+    path = Path(path) if path is not None else default_params_path()
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ParameterError(f'{path}: cannot read parameter file ({exc.strerror})') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        line = f' at line {mark.line + 1}' if mark is not None else ''
+        raise ParameterError(f'{path}: not valid YAML{line}') from None
+    return params_from_dict(data, str(path))
