@@ -10,7 +10,7 @@ editions print the same values. The standard writes each segment as
 with the stress range S in MPa. This module takes and returns stress ranges in Pa and
 converts internally, so ``a`` keeps the value the standard prints.
 
-An S-N curve is named as ``../shared/CONTRACT.md`` says:
+An S-N curve is named as ``docs/INTERFACE.md`` says:
 
 * ``B1`` ... ``W3``, optionally followed by ``:air`` (the default), ``:seawater-cp`` or
   ``:free-corrosion``;
