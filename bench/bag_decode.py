@@ -1,4 +1,4 @@
-"""Bag decode speed: the numpy reader of g25_io.bags against rosbags' deserialize_cdr.
+"""Bag decode speed: the numpy reader of g25_io.bags (g25_io.cdr) against rosbags' deserialize_cdr.
 
 Generates a one-hour compensated sea trial (200 Hz IMU, 20 Hz joints, 10 Hz wind) in a
 temporary directory, in MCAP and sqlite3 storage, and reports in the same run
@@ -17,6 +17,7 @@ from pathlib import Path
 from rosbags.rosbag2 import Reader
 
 from g25_io import bags, seatrial
+from g25_io.mcap import TYPESTORE
 
 
 def rosbags_decode(path):
@@ -24,7 +25,7 @@ def rosbags_decode(path):
     count = 0
     with Reader(path) as reader:
         for conn, _, raw in reader.messages():
-            bags.TYPESTORE.deserialize_cdr(raw, conn.msgtype)
+            TYPESTORE.deserialize_cdr(raw, conn.msgtype)
             count += 1
     return count
 

@@ -110,9 +110,9 @@ def main():
         raw, t_walk = best(lambda: bags._load_raw(bag), args.repeat)
         data, t_read = best(lambda: bags.read_bags([bag]), args.repeat)
         decode = {}
-        for topic, (msgtype, _, func) in bags._INPUTS.items():
-            raws = raw.data['/' + topic]
-            _, decode[topic] = best(lambda: func(topic, raws, []), args.repeat)
+        for topic, (msgtype, _, check) in bags._INPUTS.items():
+            raws, times = raw.data['/' + topic], raw.times['/' + topic]
+            _, decode[topic] = best(lambda: check(topic, raws, times, []), args.repeat)
         (stamps, stamp_ns, kinds, outputs), t_sim = best(
             lambda: simulate(params, config, initial, data), args.repeat)
         with Transitions() as transitions:

@@ -4,6 +4,10 @@ Every sample function is pure: a time array (s) and, where random, a seeded
 ``numpy.random.Generator`` in; arrays out. `sample_trial` draws a whole trial from a
 `TrialSpec`, `write_trial` writes it as a rosbag2 bag (MCAP or sqlite3).
 
+The gangway comes from its parameters (:class:`g25_dynamics.params.GangwayParams`, by default
+the bundled ``config/g25.yaml``): gravity, the joint names, their ranges and rate limits, so a
+trial asks of the simulator only what it accepts.
+
 Sea state and vessel (thesis 4.3.1 and A.2)
     Waves: a JONSWAP spectrum (DNV-RP-C205 3.5.5) realised as a sum of harmonics with random
     phases. The vessel answers with three single-degree-of-freedom RAOs (see `Vessel`); the
@@ -23,17 +27,11 @@ import math
 
 import numpy as np
 
-from g25_io import bags
-from g25_io.bags import JOINT_NAMES
-
-G = 9.80665
-"""Standard gravity (m/s^2)."""
-
-RATE_LIMITS = (math.radians(2.2), math.radians(10.0), 1.0)
-"""Joint rate limits: luff (rad/s), slew (rad/s), telescope (m/s) (thesis 4.4.1-4.4.3)."""
-
-TELESCOPE_RANGE_M = (16.0, 25.0)
-"""Telescope length range hinge to tip (m) (thesis A.1)."""
+from g25_dynamics.joints import JOINT_NAMES
+from g25_dynamics.inputs import joint_ranges
+from g25_io import bags, contract
+from g25_io.mcap import TYPESTORE
+from g25_io.params_file import load_params
 
 
 @dataclass(frozen=True)
@@ -209,13 +207,14 @@ def sdof_rao(omega, period_s, damping):
     return 1.0 / (1.0 - r**2 + 2j * damping * r)
 
 
-def vessel_raos(omega, heading_deg, vessel):
+def vessel_raos(omega, heading_deg, vessel, gravity):
     """Vessel RAOs (see `Vessel`): complex array (3, m) of heave (m/m), roll and pitch (rad/m).
 
-    Roll is positive about x forward (port side up), pitch about y to port (bow down).
+    Roll is positive about x forward (port side up), pitch about y to port (bow down);
+    ``gravity`` (m/s^2) gives the deep-water wave number ``k = omega^2 / g``.
     """
     beta = math.radians(heading_deg)
-    slope = 1j * omega**2 / G
+    slope = 1j * omega**2 / gravity
     return np.stack([
         sdof_rao(omega, vessel.heave_period_s, vessel.heave_damping),
         slope * math.sin(beta) * sdof_rao(omega, vessel.roll_period_s, vessel.roll_damping),
@@ -272,7 +271,7 @@ def hexapod_pulses(t, z, zdot, comp):
     return accel
 
 
-def rigid_body_imu(heave_acc, roll, pitch, hinge_m):
+def rigid_body_imu(heave_acc, roll, pitch, hinge_m, gravity):
     """Accelerometer, gyroscope and orientation at the hinge from heave, roll and pitch.
 
     Orientation ``R = Ry(pitch) Rx(roll)`` (yaw 0). Body rates ``W = (roll', pitch' cos roll,
@@ -285,6 +284,7 @@ def rigid_body_imu(heave_acc, roll, pitch, hinge_m):
     heave_acc : array (n,), vertical acceleration of the centre of motion (m/s^2).
     roll, pitch : tuples (angle (rad), rate (rad/s), acceleration (rad/s^2)) of arrays (n,).
     hinge_m : hinge position in the body frame (m).
+    gravity : gravitational acceleration g (m/s^2).
 
     Returns
     -------
@@ -299,7 +299,7 @@ def rigid_body_imu(heave_acc, roll, pitch, hinge_m):
                      -ddtheta * sphi - dtheta * dphi * cphi], axis=1)
     up = np.stack([-sth, sphi * cth, cphi * cth], axis=1)
     r = np.broadcast_to(np.asarray(hinge_m, dtype=float), w.shape)
-    accel = (heave_acc + G)[:, None] * up + np.cross(wdot, r) + np.cross(w, np.cross(w, r))
+    accel = (heave_acc + gravity)[:, None] * up + np.cross(wdot, r) + np.cross(w, np.cross(w, r))
     return accel, w, roll_pitch_quaternion(phi, theta)
 
 
@@ -310,7 +310,7 @@ def roll_pitch_quaternion(roll, pitch):
     return np.stack([sh * cp, ch * sp, -sh * sp, ch * cp], axis=1)
 
 
-def deck_imu(t, sea, vessel, rng, compensation=None):
+def deck_imu(t, sea, vessel, rng, compensation=None, *, gravity):
     """True deck motion at the hinge as an IMU would see it, at times ``t``.
 
     Parameters
@@ -318,22 +318,23 @@ def deck_imu(t, sea, vessel, rng, compensation=None):
     t : array (n,), sample times (s), increasing.
     sea : `SeaState`; vessel : `Vessel`; rng : numpy.random.Generator.
     compensation : `Compensation`, or None for uncompensated operation.
+    gravity : gravitational acceleration g (m/s^2).
 
     Returns
     -------
     linear_acceleration (n,3), angular_velocity (n,3), orientation (n,4) as `rigid_body_imu`.
     """
     omega, amplitude, phase = wave_harmonics(sea, rng)
-    coeff = vessel_raos(omega, sea.heading_deg, vessel) * (amplitude * np.exp(1j * phase))
+    coeff = vessel_raos(omega, sea.heading_deg, vessel, gravity) * (amplitude * np.exp(1j * phase))
     x, xd, xdd = harmonic_sum(t, omega, coeff)
     if compensation is None:
         return rigid_body_imu(xdd[0], (x[1], xd[1], xdd[1]), (x[2], xd[2], xdd[2]),
-                              vessel.hinge_m)
+                              vessel.hinge_m, gravity)
     hinge_y = vessel.hinge_m[1]
     pulses = hexapod_pulses(t, x[0] + hinge_y * x[1], xd[0] + hinge_y * xd[1], compensation)
     x, xd, xdd = compensation.residual * x, compensation.residual * xd, compensation.residual * xdd
     return rigid_body_imu(xdd[0] + pulses, (x[1], xd[1], xdd[1]), (x[2], xd[2], xdd[2]),
-                          vessel.hinge_m)
+                          vessel.hinge_m, gravity)
 
 
 def imu_stamps(duration_s, rate_hz, jitter_s, rng):
@@ -409,33 +410,48 @@ class Landing:
     telescope: float = 24.0
 
 
-STOW = (0.0, 0.0, TELESCOPE_RANGE_M[0])
-"""Stowed pose: luff 0 rad, slew 0 rad, fully retracted (m)."""
-
 UNSTOW_LIFT = math.radians(5.0)
 """Luff lift out of the gangway rest (rad)."""
 
 
-def transfer_procedure(duration_s, landing=Landing(), start_s=5.0, pause_s=2.0,
+def stow_pose(params):
+    """Stowed pose of the gangway: luff 0 rad, slew 0 rad, telescope fully retracted (m)."""
+    return (0.0, 0.0, params.extension.retracted_length_m)
+
+
+def rate_limits(params):
+    """Joint rate limits in `JOINT_NAMES` order: luff (rad/s), slew (rad/s), telescope (m/s)."""
+    return (params.joints.luff_rate_rad_s, params.joints.slew_rate_rad_s,
+            params.extension.telescope_speed_m_s)
+
+
+def transfer_procedure(duration_s, params, landing=Landing(), start_s=5.0, pause_s=2.0,
                        rate_fraction=0.9):
     """Steps of one transfer (thesis A.3) that fills ``duration_s``.
 
     Unstow (lift out of the rest), luff to the landing angle, slew out, extend to the
-    landing point, hold while connected, retract, slew back, stow. Each move runs at
-    ``rate_fraction`` of the joint's rate limit at its peak (`ramp`); moves are separated by
-    ``pause_s``; the hold takes what is left of ``duration_s``.
+    landing point, hold while connected, retract, slew back, stow (`stow_pose`). Each move
+    runs at ``rate_fraction`` of the joint's rate limit (`rate_limits`) at its peak (`ramp`);
+    moves are separated by ``pause_s``; the hold takes what is left of ``duration_s``.
 
     Raises
     ------
     ValueError
-        If the duration cannot hold the procedure (the message gives the minimum).
+        If the duration cannot hold the procedure (the message gives the minimum), or the
+        landing pose is outside the joint ranges of ``params``.
     """
-    moves = [('unstow', 0, STOW[0], UNSTOW_LIFT), ('luff', 0, UNSTOW_LIFT, landing.luff),
-             ('slew', 1, STOW[1], landing.slew), ('extend', 2, STOW[2], landing.telescope),
+    ranges = joint_ranges(params)
+    for name, value in zip(JOINT_NAMES, (landing.luff, landing.slew, landing.telescope)):
+        lo, hi = ranges[name]
+        if not lo <= value <= hi:
+            raise ValueError(f'landing {name} = {value} is outside the joint range [{lo}, {hi}]')
+    stow, limits = stow_pose(params), rate_limits(params)
+    moves = [('unstow', 0, stow[0], UNSTOW_LIFT), ('luff', 0, UNSTOW_LIFT, landing.luff),
+             ('slew', 1, stow[1], landing.slew), ('extend', 2, stow[2], landing.telescope),
              ('connected', None, 0.0, 0.0),
-             ('retract', 2, landing.telescope, STOW[2]), ('slew back', 1, landing.slew, STOW[1]),
-             ('stow', 0, landing.luff, STOW[0])]
-    lengths = [0.0 if j is None else ramp_duration(b - a, rate_fraction * RATE_LIMITS[j])
+             ('retract', 2, landing.telescope, stow[2]), ('slew back', 1, landing.slew, stow[1]),
+             ('stow', 0, landing.luff, stow[0])]
+    lengths = [0.0 if j is None else ramp_duration(b - a, rate_fraction * limits[j])
                for _, j, a, b in moves]
     hold = duration_s - start_s - sum(lengths) - pause_s * len(moves)
     if hold <= 0.0:
@@ -460,8 +476,9 @@ def ramp(tau):
     return 0.5 * (1.0 - np.cos(np.pi * tau)), 0.5 * np.pi * np.sin(np.pi * tau)
 
 
-def sample_joints(t, steps, start_pose=STOW):
-    """Joint positions and velocities at times ``t`` for a procedure of `Step`.
+def sample_joints(t, steps, start_pose):
+    """Joint positions and velocities at times ``t`` for a procedure of `Step` that starts at
+    ``start_pose`` (luff rad, slew rad, telescope m).
 
     Returns
     -------
@@ -515,8 +532,8 @@ class TrialSpec:
     noise: ImuNoise = ImuNoise()
 
 
-def sample_trial(spec):
-    """Draw a sea trial.
+def sample_trial(spec, params=None):
+    """Draw a sea trial of the gangway ``params`` (default: the bundled ``config/g25.yaml``).
 
     Returns
     -------
@@ -524,14 +541,16 @@ def sample_trial(spec):
     ``orientation`` (n,4); ``joints_t`` (m,) s, ``position``, ``velocity`` (m,3) in
     `JOINT_NAMES` order; ``wind_t`` (k,) s, ``wind`` (k,3) m/s; ``steps``: the procedure.
     """
+    params = load_params() if params is None else params
     waves, imu_noise, wind = np.random.default_rng(spec.seed).spawn(3)
-    steps = transfer_procedure(spec.duration_s, spec.landing)
+    steps = transfer_procedure(spec.duration_s, params, spec.landing)
     imu_t = imu_stamps(spec.duration_s, spec.imu_hz, spec.noise.jitter_s, imu_noise)
-    accel, gyro, quat = deck_imu(imu_t, spec.sea, spec.vessel, waves, spec.compensation)
+    accel, gyro, quat = deck_imu(imu_t, spec.sea, spec.vessel, waves, spec.compensation,
+                                 gravity=params.loads.gravity_m_s2)
     n = imu_t.size
     error = imu_noise.normal(0.0, spec.noise.attitude_rad, (n, 2))
     joints_t = np.arange(int(round(spec.duration_s * spec.joints_hz))) / spec.joints_hz
-    position, velocity = sample_joints(joints_t, steps)
+    position, velocity = sample_joints(joints_t, steps, stow_pose(params))
     wind_t = np.arange(int(round(spec.duration_s * spec.wind_hz))) / spec.wind_hz
     return {
         'imu_t': imu_t,
@@ -550,50 +569,52 @@ def _stamps_ns(start_ns, t):
 
 
 def _header(stamp_ns):
-    types = bags.TYPESTORE.types
+    types = TYPESTORE.types
     sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
     return types['std_msgs/msg/Header'](types['builtin_interfaces/msg/Time'](sec, nsec),
                                         bags.FRAME_ID)
 
 
 def serialize_trial(trial, spec):
-    """CDR bytes of a trial per topic, as ``bags.write_bag`` takes them.
+    """CDR bytes of a trial per topic, as ``bags.write_bag`` takes them, on the contract's
+    topics (absolute names) with the contract's types and QoS.
 
     The log time of every message is its header stamp. The IMU covariances are diagonal,
     the variances of `ImuNoise` (the attitude variance for all three orientation axes).
     """
-    types, ser = bags.TYPESTORE.types, bags.TYPESTORE.serialize_cdr
+    imu_topic, joint_topic, wind_topic = contract.DECK_IMU, contract.JOINT_COMMANDS, contract.WIND
+    types, ser = TYPESTORE.types, TYPESTORE.serialize_cdr
     vec, quat = types['geometry_msgs/msg/Vector3'], types['geometry_msgs/msg/Quaternion']
-    imu, joint, v3s = (types[bags.IMU_TYPE], types[bags.JOINT_TYPE],
-                       types[bags.VECTOR3_STAMPED_TYPE])
+    imu, joint, v3s = types[imu_topic.type], types[joint_topic.type], types[wind_topic.type]
     cov = [np.diag(np.full(3, s**2)).ravel() for s in
            (spec.noise.attitude_rad, spec.noise.gyro_rad_s, spec.noise.accel_m_s2)]
     imu_ns = _stamps_ns(spec.start_ns, trial['imu_t'])
     imu_raw = [ser(imu(_header(s), quat(*q), cov[0], vec(*w), cov[1], vec(*a), cov[2]),
-                   bags.IMU_TYPE)
+                   imu_topic.type)
                for s, q, w, a in zip(imu_ns, trial['orientation'].tolist(),
                                      trial['angular_velocity'].tolist(),
                                      trial['linear_acceleration'].tolist())]
     joint_ns = _stamps_ns(spec.start_ns, trial['joints_t'])
     empty = np.zeros(0)
     joint_raw = [ser(joint(_header(s), list(JOINT_NAMES), np.asarray(p), np.asarray(v), empty),
-                     bags.JOINT_TYPE)
+                     joint_topic.type)
                  for s, p, v in zip(joint_ns, trial['position'], trial['velocity'])]
     wind_ns = _stamps_ns(spec.start_ns, trial['wind_t'])
-    wind_raw = [ser(v3s(_header(s), vec(*w)), bags.VECTOR3_STAMPED_TYPE)
+    wind_raw = [ser(v3s(_header(s), vec(*w)), wind_topic.type)
                 for s, w in zip(wind_ns, trial['wind'].tolist())]
-    return [(bags.IMU_TOPIC, bags.IMU_TYPE, bags.SENSOR_QOS, imu_ns, imu_raw),
-            (bags.JOINT_TOPIC, bags.JOINT_TYPE, bags.RELIABLE_QOS, joint_ns, joint_raw),
-            (bags.WIND_TOPIC, bags.VECTOR3_STAMPED_TYPE, bags.RELIABLE_QOS, wind_ns, wind_raw)]
+    return [('/' + topic.name, topic.type, topic.qos, stamps, raws) for topic, stamps, raws in (
+        (imu_topic, imu_ns, imu_raw), (joint_topic, joint_ns, joint_raw),
+        (wind_topic, wind_ns, wind_raw))]
 
 
-def write_trial(path, spec, storage='mcap'):
-    """Draw the trial of ``spec`` and write it as a rosbag2 bag (``'mcap'`` or ``'sqlite3'``).
+def write_trial(path, spec, storage='mcap', params=None):
+    """Draw the trial of ``spec`` (`sample_trial` of ``params``) and write it as a rosbag2 bag
+    (``'mcap'`` or ``'sqlite3'``).
 
     Returns
     -------
     The trial dict of `sample_trial`.
     """
-    trial = sample_trial(spec)
+    trial = sample_trial(spec, params)
     bags.write_bag(path, serialize_trial(trial, spec), storage)
     return trial

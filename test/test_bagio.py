@@ -4,9 +4,14 @@ import shutil
 import numpy as np
 import pytest
 
-from g25_io import bags, seatrial
+from g25_dynamics.joints import JOINT_NAMES
+from g25_io import bags, contract, seatrial
+from g25_io.cdr import IMU_DOUBLES, VECTOR3_DOUBLES, decode_joint_states, decode_stamped
+from g25_io.mcap import TYPESTORE
 
-TYPES = bags.TYPESTORE.types
+TYPES = TYPESTORE.types
+IMU_TYPE, JOINT_TYPE, WIND_TYPE = (t.type for t in contract.INPUTS)
+IMU_TOPIC, JOINT_TOPIC = '/' + contract.DECK_IMU.name, '/' + contract.JOINT_COMMANDS.name
 STORAGES = ('mcap', 'sqlite3')
 T0 = 1_700_000_000_000_000_000
 
@@ -26,21 +31,21 @@ def _header(stamp_ns, frame='deck'):
 
 def _imu_msg(stamp_ns, accel, frame='deck'):
     v3, q = TYPES['geometry_msgs/msg/Vector3'], TYPES['geometry_msgs/msg/Quaternion']
-    return TYPES[bags.IMU_TYPE](_header(stamp_ns, frame), q(0.0, 0.0, 0.0, 1.0), np.zeros(9),
+    return TYPES[IMU_TYPE](_header(stamp_ns, frame), q(0.0, 0.0, 0.0, 1.0), np.zeros(9),
                                  v3(0.01, 0.02, 0.03), np.zeros(9), v3(*accel), np.zeros(9))
 
 
-def _imu_topic(stamps, accels, topic=bags.IMU_TOPIC, frame='deck'):
-    raws = [bags.TYPESTORE.serialize_cdr(_imu_msg(s, a, frame), bags.IMU_TYPE)
+def _imu_topic(stamps, accels, topic=IMU_TOPIC, frame='deck'):
+    raws = [TYPESTORE.serialize_cdr(_imu_msg(s, a, frame), IMU_TYPE)
             for s, a in zip(stamps, accels)]
-    return topic, bags.IMU_TYPE, bags.SENSOR_QOS, np.asarray(stamps), raws
+    return topic, IMU_TYPE, contract.DECK_IMU.qos, np.asarray(stamps), raws
 
 
 def _joint_topic(stamps, names, positions, velocities=()):
-    raws = [bags.TYPESTORE.serialize_cdr(TYPES[bags.JOINT_TYPE](
+    raws = [TYPESTORE.serialize_cdr(TYPES[JOINT_TYPE](
         _header(s), list(names), np.asarray(p, float), np.asarray(velocities, float),
-        np.zeros(0)), bags.JOINT_TYPE) for s, p in zip(stamps, positions)]
-    return bags.JOINT_TOPIC, bags.JOINT_TYPE, bags.RELIABLE_QOS, np.asarray(stamps), raws
+        np.zeros(0)), JOINT_TYPE) for s, p in zip(stamps, positions)]
+    return JOINT_TOPIC, JOINT_TYPE, contract.JOINT_COMMANDS.qos, np.asarray(stamps), raws
 
 
 def _stamps(n, rate_hz=200.0):
@@ -69,6 +74,10 @@ def test_generated_bag_reads_back_exactly(trial_bags, storage):
     assert np.isnan(data.joints.effort).all()
     np.testing.assert_array_equal(data.wind.velocity, trial['wind'])
     assert data.imu.stamp_ns.dtype == np.int64 and (np.diff(data.imu.stamp_ns) > 0).all()
+    # The generator logs every message at its stamp.
+    for series in (data.imu, data.joints, data.wind):
+        assert series.log_time_ns.dtype == np.int64
+        np.testing.assert_array_equal(series.log_time_ns, series.stamp_ns)
 
 
 @pytest.mark.parametrize('storage', STORAGES)
@@ -77,8 +86,8 @@ def test_numpy_decode_equals_rosbags(trial_bags, storage):
     by_type = {}
     for topic, msgtype, timestamp, raw in bags.iter_raw([root / storage]):
         by_type.setdefault(msgtype, []).append(raw)
-    imu = [bags.TYPESTORE.deserialize_cdr(r, bags.IMU_TYPE) for r in by_type[bags.IMU_TYPE]]
-    stamp, values, frames, ok = bags.decode_stamped(by_type[bags.IMU_TYPE], 37)
+    imu = [TYPESTORE.deserialize_cdr(r, IMU_TYPE) for r in by_type[IMU_TYPE]]
+    stamp, values, frames, ok = decode_stamped(by_type[IMU_TYPE], IMU_DOUBLES)
     assert ok.all() and frames == {'deck'}
     np.testing.assert_array_equal(
         stamp, [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in imu])
@@ -92,9 +101,9 @@ def test_numpy_decode_equals_rosbags(trial_bags, storage):
         [m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z] for m in imu])
     np.testing.assert_array_equal(values[:, 28:37], [m.linear_acceleration_covariance
                                                      for m in imu])
-    wind = [bags.TYPESTORE.deserialize_cdr(r, bags.VECTOR3_STAMPED_TYPE)
-            for r in by_type[bags.VECTOR3_STAMPED_TYPE]]
-    _, values, _, ok = bags.decode_stamped(by_type[bags.VECTOR3_STAMPED_TYPE], 3)
+    wind = [TYPESTORE.deserialize_cdr(r, WIND_TYPE)
+            for r in by_type[WIND_TYPE]]
+    _, values, _, ok = decode_stamped(by_type[WIND_TYPE], VECTOR3_DOUBLES)
     assert ok.all()
     np.testing.assert_array_equal(values, [[m.vector.x, m.vector.y, m.vector.z] for m in wind])
 
@@ -102,18 +111,18 @@ def test_numpy_decode_equals_rosbags(trial_bags, storage):
 def test_decode_handles_big_endian_and_other_frame_lengths():
     msgs = [_imu_msg(T0 + i, (i, -i, 9.81), frame) for i, frame in
             enumerate(['deck', 'd', 'a_longer_frame_id', '', 'deck'])]
-    raws = [bags.TYPESTORE.serialize_cdr(m, bags.IMU_TYPE, little_endian=i % 2 == 0)
+    raws = [TYPESTORE.serialize_cdr(m, IMU_TYPE, little_endian=i % 2 == 0)
             for i, m in enumerate(msgs)]
-    stamp, values, frames, ok = bags.decode_stamped(raws, 37)
+    stamp, values, frames, ok = decode_stamped(raws, IMU_DOUBLES)
     assert ok.all() and frames == {'deck', 'd', 'a_longer_frame_id', ''}
     np.testing.assert_array_equal(stamp, T0 + np.arange(5))
     np.testing.assert_array_equal(values[:, 25:28], [[i, -i, 9.81] for i in range(5)])
 
 
 def test_decode_rejects_a_wrong_layout():
-    raws = [bags.TYPESTORE.serialize_cdr(_imu_msg(T0, (0, 0, 9.81)), bags.IMU_TYPE)]
+    raws = [TYPESTORE.serialize_cdr(_imu_msg(T0, (0, 0, 9.81)), IMU_TYPE)]
     raws.append(bytes(raws[0])[:-8] + b'\0' * 16)
-    _, values, _, ok = bags.decode_stamped(raws, 37)
+    _, values, _, ok = decode_stamped(raws, IMU_DOUBLES)
     assert ok.tolist() == [True, False] and np.isnan(values[1]).all()
 
 
@@ -137,10 +146,10 @@ def test_bag_without_joint_topic(tmp_path, storage):
 
 @pytest.mark.parametrize('storage', STORAGES)
 def test_unknown_message_type_on_a_topic(tmp_path, storage):
-    text = bags.TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('hello'),
+    text = TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('hello'),
                                          'std_msgs/msg/String')
-    topics = [(bags.IMU_TOPIC, 'std_msgs/msg/String', bags.SENSOR_QOS, [T0], [text]),
-              _joint_topic(_stamps(5, 20.0), bags.JOINT_NAMES, [(0.0, 0.0, 16.0)] * 5)]
+    topics = [(IMU_TOPIC, 'std_msgs/msg/String', contract.DECK_IMU.qos, [T0], [text]),
+              _joint_topic(_stamps(5, 20.0), JOINT_NAMES, [(0.0, 0.0, 16.0)] * 5)]
     bags.write_bag(tmp_path / 'b', topics, storage)
     data = bags.read_bag(tmp_path / 'b')
     assert data.imu is None and data.joints.stamp_ns.size == 5
@@ -150,9 +159,9 @@ def test_unknown_message_type_on_a_topic(tmp_path, storage):
 
 @pytest.mark.parametrize('storage', STORAGES)
 def test_nothing_usable_raises_naming_the_file(tmp_path, storage):
-    text = bags.TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('x'), 'std_msgs/msg/String')
-    bags.write_bag(tmp_path / 'b', [('/chatter', 'std_msgs/msg/String', bags.RELIABLE_QOS,
-                                      [T0], [text])], storage)
+    text = TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('x'), 'std_msgs/msg/String')
+    bags.write_bag(tmp_path / 'b', [('/chatter', 'std_msgs/msg/String',
+                                      contract.JOINT_COMMANDS.qos, [T0], [text])], storage)
     with pytest.raises(ValueError, match=str(tmp_path / 'b')):
         bags.read_bag(tmp_path / 'b')
 
@@ -177,10 +186,29 @@ def test_stamps_going_backwards_are_dropped(tmp_path, storage):
 
 
 @pytest.mark.parametrize('storage', STORAGES)
+def test_series_carry_the_log_time_in_arrival_order(tmp_path, storage):
+    stamps = _stamps(10)
+    stamps[6] = stamps[2]                           # stamped back, but received in order
+    log = T0 + 5 * 10**9 + np.arange(10) * 10**6    # received 5 s later, 1 kHz
+    topic, msgtype, qos, _, raws = _imu_topic(stamps, _still(10))
+    # The same input under both names a recorder may write, received interleaved.
+    bags.write_bag(tmp_path / 'b', [(topic, msgtype, qos, log[0::2], raws[0::2]),
+                                    (topic.lstrip('/'), msgtype, qos, log[1::2], raws[1::2])],
+                   storage)
+    data = bags.read_bag(tmp_path / 'b')
+    assert data.messages['deck/imu'] == 10
+    np.testing.assert_array_equal(data.imu.log_time_ns, np.delete(log, 6))
+    np.testing.assert_array_equal(data.imu.stamp_ns, np.delete(stamps, 6))
+    assert any('first at message 6' in w for w in data.warnings)
+    merged = bags.read_bags([tmp_path / 'b'])
+    np.testing.assert_array_equal(merged.imu.log_time_ns, np.delete(log, 6))
+
+
+@pytest.mark.parametrize('storage', STORAGES)
 def test_nan_samples_are_dropped_and_named(tmp_path, storage):
     accels = _still(10)
     accels[4] = (np.nan, 0.0, 9.81)
-    joints = _joint_topic(_stamps(4, 20.0), bags.JOINT_NAMES,
+    joints = _joint_topic(_stamps(4, 20.0), JOINT_NAMES,
                           [(0.0, 0.0, 16.0), (np.nan, 0.1, 16.0), (0.0, 0.2, 16.0),
                            (np.nan, np.nan, np.nan)])
     bags.write_bag(tmp_path / 'b', [_imu_topic(_stamps(10), accels), joints], storage)
@@ -251,7 +279,7 @@ def test_iter_raw_and_read_bags_merge_in_time_order(tmp_path):
     times = [t for _, _, t, _ in bags.iter_raw([tmp_path / 'a', tmp_path / 'b'])]
     assert times == sorted(np.concatenate([early, late]).tolist())
     topics = {topic for topic, _, _, _ in bags.iter_raw([tmp_path / 'a'])}
-    assert topics == {bags.IMU_TOPIC}
+    assert topics == {IMU_TOPIC}
     merged = bags.read_bags([tmp_path / 'a', tmp_path / 'b'])
     assert merged.paths == [str(tmp_path / 'b'), str(tmp_path / 'a')]
     assert merged.imu.stamp_ns.tolist() == early.tolist() + late[late > early[-1]].tolist()
@@ -261,11 +289,11 @@ def test_iter_raw_and_read_bags_merge_in_time_order(tmp_path):
 
 def _joint_reference(raws):
     """decode_joint_states by rosbags' deserialize_cdr, message by message."""
-    n, column = len(raws), {name: i for i, name in enumerate(bags.JOINT_NAMES)}
+    n, column = len(raws), {name: i for i, name in enumerate(JOINT_NAMES)}
     stamp, values = np.zeros(n, dtype=np.int64), np.full((3, n, 3), np.nan)
     given, unknown, malformed = np.zeros((3, n, 3), dtype=bool), set(), []
     for i, raw in enumerate(raws):
-        msg = bags.TYPESTORE.deserialize_cdr(raw, bags.JOINT_TYPE)
+        msg = TYPESTORE.deserialize_cdr(raw, JOINT_TYPE)
         fields, names = (msg.position, msg.velocity, msg.effort), list(msg.name)
         if len(fields[0]) != len(names) or any(len(f) not in (0, len(names)) for f in fields[1:]):
             malformed.append(i)
@@ -282,9 +310,9 @@ def _joint_reference(raws):
 def test_numpy_joint_decode_equals_rosbags(trial_bags):
     root, _, _ = trial_bags
     raws = [r for _, msgtype, _, r in bags.iter_raw([root / 'mcap'])
-            if msgtype == bags.JOINT_TYPE]
+            if msgtype == JOINT_TYPE]
     rng = np.random.default_rng(3)
-    joint_state = TYPES[bags.JOINT_TYPE]
+    joint_state = TYPES[JOINT_TYPE]
     for i, (names, p, v, e, frame) in enumerate([
             (['luff', 'slew', 'telescope'], [0.1, 0.2, 17.0], [], [], ''),
             (['telescope', 'luff'], [18.0, -0.1], [0.5, 0.01], [1e5, 2e3], 'base'),
@@ -296,10 +324,10 @@ def test_numpy_joint_decode_equals_rosbags(trial_bags):
             ([], [], [], [], 'deck')]):
         for little in (True, False):
             stamp = _header(T0 + int(rng.integers(10**9)), frame)
-            raws.append(bags.TYPESTORE.serialize_cdr(joint_state(
+            raws.append(TYPESTORE.serialize_cdr(joint_state(
                 stamp, names, np.asarray(p, float), np.asarray(v, float), np.asarray(e, float)),
-                bags.JOINT_TYPE, little_endian=little))
-    got, want = bags.decode_joint_states(raws), _joint_reference(raws)
+                JOINT_TYPE, little_endian=little))
+    got, want = decode_joint_states(raws), _joint_reference(raws)
     assert set(got[3]) == want[3] == {'winch', 'luf'} and got[4] == want[4] and len(want[4]) == 4
     assert got[3]['luf'] == [len(raws) - 4, len(raws) - 3]  # the messages that name it
     keep = np.setdiff1d(np.arange(len(raws)), want[4])
@@ -310,8 +338,8 @@ def test_numpy_joint_decode_equals_rosbags(trial_bags):
 
 
 def test_joint_message_that_does_not_parse_is_malformed():
-    raw = bags.TYPESTORE.serialize_cdr(TYPES[bags.JOINT_TYPE](
-        _header(T0), ['luff'], np.array([0.1]), np.zeros(0), np.zeros(0)), bags.JOINT_TYPE)
-    stamp, values, given, unknown, malformed = bags.decode_joint_states(
+    raw = TYPESTORE.serialize_cdr(TYPES[JOINT_TYPE](
+        _header(T0), ['luff'], np.array([0.1]), np.zeros(0), np.zeros(0)), JOINT_TYPE)
+    stamp, values, given, unknown, malformed = decode_joint_states(
         [raw, raw[:-4], b'\x00\x01\x00\x00' + b'\xff' * 20])
     assert malformed == [1, 2] and values[0, 0, 0] == 0.1 and not given[:, 1:].any()

@@ -13,14 +13,16 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from g25_io import bags, seatrial
+from g25_io import bags, contract, seatrial
+from g25_io.mcap import TYPESTORE
 from g25_monitor.cli import main
 
 STORAGES = ('mcap', 'sqlite3')
 SPEC = seatrial.TrialSpec(duration_s=121.0, seed=21)
 INPUTS = ('deck/imu', 'gangway/joint_commands', 'wind')
 OUTPUTS = ('g25/tip_deflection', 'g25/base_stress', 'g25/fatigue/damage', 'g25/remaining_life')
-QOS = {bags.IMU_TOPIC: bags.SENSOR_QOS}
+IMU_TOPIC, JOINT_TOPIC, WIND_TOPIC = ('/' + t.name for t in contract.INPUTS)
+QOS = {'/' + t.name: t.qos for t in contract.INPUTS}
 SUMMARY_KEYS = {'bag', 'duration_s', 'messages', 'max_abs_tip_deflection_m',
                 'max_abs_base_stress_pa', 'damage', 'remaining_life_years', 'realtime_factor'}
 
@@ -52,7 +54,7 @@ def write_messages(path, messages, storage='mcap'):
         entry = topics.setdefault(topic, (msgtype, [], []))
         entry[1].append(stamp)
         entry[2].append(raw)
-    bags.write_bag(path, [(topic, msgtype, QOS.get(topic, bags.RELIABLE_QOS), stamps, raws)
+    bags.write_bag(path, [(topic, msgtype, QOS.get(topic, contract.WIND.qos), stamps, raws)
                            for topic, (msgtype, stamps, raws) in topics.items()], storage)
     return path
 
@@ -94,7 +96,7 @@ def read_back(bag):
     """Messages per topic of a bag read with rosbags (every message deserialized) and, the
     same, with the mcap reader; and the deserialized messages of the output topics."""
     counts, outputs = {}, {}
-    with AnyReader([Path(bag)], default_typestore=bags.TYPESTORE) as reader:
+    with AnyReader([Path(bag)], default_typestore=TYPESTORE) as reader:
         for connection, _, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
             topic = connection.topic.lstrip('/')
@@ -214,9 +216,9 @@ def damaged(messages, topic, stamp_from=None, nan_accel=()):
         out[mine[i]] = (t, msgtype, log_time, raw[:4] + messages[mine[j]][3][4:12] + raw[12:])
     for i in nan_accel:
         t, msgtype, log_time, raw = out[mine[i]]
-        msg = bags.TYPESTORE.deserialize_cdr(raw, msgtype)
+        msg = TYPESTORE.deserialize_cdr(raw, msgtype)
         msg.linear_acceleration.y = math.nan
-        out[mine[i]] = (t, msgtype, log_time, bags.TYPESTORE.serialize_cdr(msg, msgtype))
+        out[mine[i]] = (t, msgtype, log_time, TYPESTORE.serialize_cdr(msg, msgtype))
     return out
 
 
@@ -242,8 +244,8 @@ def assert_warned(err, *parts):
 def test_stamps_backwards_and_nan_samples_are_dropped_and_named(trial, tmp_path, capsys,
                                                                 storage):
     _, expected, messages = trial
-    bad = damaged(damaged(messages, bags.IMU_TOPIC, {6000: 5990}, nan_accel=(3000, 3001)),
-                  bags.JOINT_TOPIC, {500: 490})
+    bad = damaged(damaged(messages, IMU_TOPIC, {6000: 5990}, nan_accel=(3000, 3001)),
+                  JOINT_TOPIC, {500: 490})
     bag = write_messages(tmp_path / 'bad', bad, storage)
     status, result, err = run(capsys, bag)
     assert status == 0
@@ -255,8 +257,8 @@ def test_stamps_backwards_and_nan_samples_are_dropped_and_named(trial, tmp_path,
                   '2 non-finite samples dropped (first at message 3000)')
     assert result['messages'] == expected['messages']
     # The partial result: exactly that of the bag without the dropped samples.
-    clean = without(without(messages, bags.IMU_TOPIC, {3000, 3001, 6000}),
-                    bags.JOINT_TOPIC, {500})
+    clean = without(without(messages, IMU_TOPIC, {3000, 3001, 6000}),
+                    JOINT_TOPIC, {500})
     expected = replayed(capsys, write_messages(tmp_path / 'clean', clean, storage))
     assert result['damage'] == expected['damage']
     assert result['max_abs_base_stress_pa'] == expected['max_abs_base_stress_pa']
@@ -266,9 +268,9 @@ def test_stamps_backwards_and_nan_samples_are_dropped_and_named(trial, tmp_path,
 def test_unknown_message_types_and_a_missing_joint_topic(trial, tmp_path, capsys, storage):
     _, expected, messages = trial
     counts = expected['messages']
-    text = bags.TYPESTORE.serialize_cdr(bags.TYPESTORE.types['std_msgs/msg/String']('gust'),
+    text = TYPESTORE.serialize_cdr(TYPESTORE.types['std_msgs/msg/String']('gust'),
                                          'std_msgs/msg/String')
-    strange = [(t, 'std_msgs/msg/String', s, text) if t == bags.WIND_TOPIC else (t, m, s, r)
+    strange = [(t, 'std_msgs/msg/String', s, text) if t == WIND_TOPIC else (t, m, s, r)
                for t, m, s, r in messages]
     strange.append(('/chatter', 'std_msgs/msg/String', messages[5][2], text))
     status, result, err = run(capsys, write_messages(tmp_path / 'strange', strange, storage),
@@ -282,11 +284,11 @@ def test_unknown_message_types_and_a_missing_joint_topic(trial, tmp_path, capsys
     assert 'wind' not in written and 'chatter' not in written
     assert written['deck/imu'] == written['g25/base_stress'] == counts['deck/imu']
     calm = replayed(capsys, write_messages(tmp_path / 'calm', [
-        m for m in messages if m[0] != bags.WIND_TOPIC], storage), expect='on topic wind')
+        m for m in messages if m[0] != WIND_TOPIC], storage), expect='on topic wind')
     assert result['damage'] == calm['damage']
 
     status, result, err = run(capsys, write_messages(tmp_path / 'nojoints', [
-        m for m in messages if m[0] != bags.JOINT_TOPIC], storage))
+        m for m in messages if m[0] != JOINT_TOPIC], storage))
     assert status == 0
     assert_warned(err, 'no sensor_msgs/msg/JointState messages on topic gangway/joint_commands')
     assert result['messages'] == {**counts, 'gangway/joint_commands': 0}
@@ -309,7 +311,7 @@ def test_truncated_mcap_gives_the_result_of_its_intact_part(trial, tmp_path, cap
     assert 0 < result['duration_s'] < full['duration_s']
     # What survives is a prefix in log time: the result is that of a clean bag of it.
     intact = list(bags.iter_raw([bag]))
-    assert result['messages']['deck/imu'] == sum(m[0] == bags.IMU_TOPIC for m in intact)
+    assert result['messages']['deck/imu'] == sum(m[0] == IMU_TOPIC for m in intact)
     expected = replayed(capsys, write_messages(tmp_path / 'prefix', intact))
     assert result['damage'] == expected['damage'] > 0
 
@@ -321,7 +323,7 @@ def test_nothing_usable_is_one_error_line_and_a_non_zero_exit(trial, tmp_path, c
     source = next((root / 'mcap').glob('*.mcap')).read_bytes()
     (tmp_path / 'head.mcap').write_bytes(source[:300])
     joints_only = write_messages(tmp_path / 'joints_only', [
-        m for m in messages if m[0] == bags.JOINT_TOPIC], 'sqlite3')
+        m for m in messages if m[0] == JOINT_TOPIC], 'sqlite3')
     for bag, problem in ((tmp_path / 'notes.mcap', 'not an MCAP file'),
                          (tmp_path / 'folder', 'not a rosbag2 folder'),
                          (tmp_path / 'missing', 'not a rosbag2 folder'),

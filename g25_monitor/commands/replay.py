@@ -16,7 +16,8 @@ from g25_fatigue.miner import HOT_SPOTS, hot_spot_stresses
 from g25_fatigue.rainflow import rainflow_cycles
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, contract
-from g25_io.mcap import BagLog
+from g25_io.cdr import encode_stamped
+from g25_io.mcap import TYPESTORE, BagLog
 from g25_io.params_file import load_params
 from g25_io.replay import timed_replay
 
@@ -70,21 +71,21 @@ def run(args):
 def write_outputs(directory, paths, record):
     """The output bag (inputs as recorded, outputs stamped with their inputs) and the report."""
     directory.mkdir(parents=True, exist_ok=True)
-    contract = {t.name: t for t in contract.ALL}
+    by_name = {t.name: t for t in contract.ALL}
     # Inputs as recorded, of the bags used, on the contract's topics with the contract's types
     # (a message of another type on an input topic is left out, as the replay left it out).
     messages = [(stamp, topic.lstrip('/'), raw)
                 for topic, msgtype, stamp, raw in bags.iter_raw(record.bag.paths)
-                if topic.lstrip('/') in contract and contract[topic.lstrip('/')].type == msgtype]
+                if topic.lstrip('/') in by_name and by_name[topic.lstrip('/')].type == msgtype]
     out, stamp_ns = record.outputs, record.stamp_ns
     for topic, x, z in ((contract.TIP_DEFLECTION, 'tip_deflection_x_m', 'tip_deflection_z_m'),
                         (contract.BASE_STRESS, 'base_stress_x_pa', 'base_stress_z_pa')):
         vectors = np.column_stack([out[x], np.zeros(stamp_ns.size), out[z]])
-        raws = bags.encode_stamped(stamp_ns, vectors, contract.BASE_FRAME)
+        raws = encode_stamped(stamp_ns, vectors, contract.BASE_FRAME)
         messages += zip(stamp_ns.tolist(), [topic.name] * stamp_ns.size, raws)
     for topic, values in ((contract.DAMAGE, record.damage),
                           (contract.REMAINING_LIFE, record.remaining_life_years)):
-        raws = [bags.TYPESTORE.serialize_cdr(bags.TYPESTORE.types['std_msgs/msg/Float64'](
+        raws = [TYPESTORE.serialize_cdr(TYPESTORE.types['std_msgs/msg/Float64'](
             data=float(v)), 'std_msgs/msg/Float64') for v in values]
         messages += zip(record.damage_stamp_ns.tolist(), [topic.name] * values.size, raws)
     messages.sort(key=lambda m: m[0])

@@ -21,13 +21,10 @@ an operator acts: put a good state file back at ``state_path`` and restart, or r
 is missing but a moved-aside one lies beside it, so a second restart cannot reset the damage
 silently either. The MCAP log goes on meanwhile: it holds the base stress to recompute from.
 
-The log: every contract topic, inputs and outputs, subscribed raw; each message's bytes are
-kept as received with their receipt time and written into a rosbag2 MCAP bag
-(:mod:`g25_io.mcap`) in one batch every ``log_flush_period_s``, the open chunk then
-handed to the OS. Bags a killed process left behind in ``log_dir`` are repaired at start.
+The log: with ``log_enabled``, a :class:`g25_monitor.nodes.recorder.Recorder` records every
+contract topic, inputs and outputs, into a rosbag2 MCAP bag under ``log_dir`` (the ``log_*``
+parameters below are its settings).
 """
-import dataclasses
-import importlib
 from pathlib import Path
 import time
 
@@ -43,7 +40,7 @@ from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import Checkpointer, StateFileError, load_state
 from g25_io import contract
-from g25_io.mcap import BagLog, new_bag_dir, recover_bag
+from g25_monitor.nodes.recorder import Recorder
 from g25_monitor.pipeline import FatiguePipeline, Rejected, stamp_to_s
 
 BATCH_SAMPLES = 50
@@ -89,12 +86,6 @@ PARAMETERS = {
 }
 
 
-def message_class(type_name):
-    """The rclpy message class of 'pkg/msg/Type'."""
-    package, _, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
-
-
 class FatigueNode(Node):
     """Accumulates fatigue damage from the base stress and writes the MCAP log."""
 
@@ -121,7 +112,10 @@ class FatigueNode(Node):
                                               qos_profile(contract.REMAINING_LIFE.qos))
         self.diag_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS.name,
                                               qos_profile(contract.DIAGNOSTICS.qos))
-        self.log = self._open_log() if p['log_enabled'] else None
+        self.log = Recorder(
+            self, p['log_dir'], max_file_bytes=p['log_max_file_bytes'],
+            max_file_duration_s=p['log_max_file_duration_s'], chunk_bytes=p['log_chunk_bytes'],
+            flush_period_s=p['log_flush_period_s']) if p['log_enabled'] else None
         self.create_subscription(Vector3Stamped, contract.BASE_STRESS.name, self.on_base_stress,
                                  qos_profile(contract.BASE_STRESS.qos))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -165,51 +159,6 @@ class FatigueNode(Node):
             return FatiguePipeline(accumulator, checkpointer)
         return FatiguePipeline(MinerAccumulator(self.curve, self.p['hysteresis_pa']),
                                checkpointer)
-
-    def _open_log(self):
-        root = Path(self.p['log_dir']).expanduser()
-        root.mkdir(parents=True, exist_ok=True)
-        for metadata in sorted(root.glob('*/metadata.yaml')):
-            try:
-                repaired = recover_bag(metadata.parent)
-            except (OSError, ValueError, KeyError) as exc:
-                self.get_logger().error(f'cannot repair log bag {metadata.parent}: {exc}')
-                continue
-            if repaired:
-                self.get_logger().warning(
-                    f'repaired log bag {metadata.parent} left by a killed process: '
-                    f'{", ".join(p.name for p in repaired)}')
-        self._log_pending = []
-        """Messages received and not yet written: ``(topic, bytes, receipt time ns)``."""
-        subscriptions = []
-        for topic in contract.ALL:
-            spec = dataclasses.replace(topic.qos, depth=max(topic.qos.depth, 100))
-            subscriptions.append((topic, self.create_subscription(
-                message_class(topic.type), topic.name, self._log_callback(topic.name),
-                qos_profile(spec), raw=True)))
-        log = BagLog(new_bag_dir(root), [(sub.topic_name, t.type, t.qos) for t, sub in subscriptions],
-                     max_file_bytes=self.p['log_max_file_bytes'],
-                     max_file_duration_s=self.p['log_max_file_duration_s'],
-                     chunk_bytes=self.p['log_chunk_bytes'],
-                     flush_period_s=self.p['log_flush_period_s'])
-        self._resolved = {t.name: sub.topic_name for t, sub in subscriptions}
-        self.create_timer(self.p['log_flush_period_s'], self._write_log,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f'logging every contract topic to {log.bag_dir}')
-        return log
-
-    def _log_callback(self, name):
-        append, clock = self._log_pending.append, self.get_clock()
-
-        def keep(data):
-            append((self._resolved[name], data, clock.now().nanoseconds))
-        return keep
-
-    def _write_log(self):
-        """Write the messages received since the last call and flush the open chunk."""
-        self.log.write_many(self._log_pending)
-        self._log_pending.clear()
-        self.log.flush()
 
     def on_base_stress(self, msg):
         stats = self.stats
@@ -313,7 +262,6 @@ class FatigueNode(Node):
             self.fatigue.save()
             self.get_logger().info(f'saved fatigue state to {self.state_path}')
         if self.log is not None:
-            self.log.write_many(self._log_pending)
             self.log.close()
             self.log = None
 
