@@ -185,6 +185,7 @@ def run_with_excitation(params, config, joints=None, duration=10.0):
     return z
 
 
+@pytest.mark.slow
 def test_telescoping_model_tends_to_the_fixed_length_model_as_speed_goes_to_zero():
     """Retracting at U_t = 1e-3 and 1e-4 m/s: the difference to a fixed run is O(U_t)."""
     config = dataclasses.replace(COARSE, speed_resolution_m_s=1e-6)

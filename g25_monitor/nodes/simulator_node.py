@@ -5,6 +5,7 @@ Subscribes ``deck/imu``, ``gangway/joint_commands`` and ``wind``; for every deck
 sample's stamp. What happens to each message is :class:`g25_monitor.pipeline.SimulatorPipeline`,
 the same code the offline replay runs; this node only converts messages and reports.
 """
+import dataclasses
 import math
 import time
 
@@ -17,7 +18,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
-from g25_dynamics.simulator import SimulatorConfig
+from g25_dynamics.simulator import SimulatorConfig, joint_ranges
 from g25_io import contract
 from g25_io.params_file import load_params
 from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin
@@ -26,16 +27,24 @@ from g25_monitor.pipeline import Rejected, SimulatorPipeline
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
 """Edges of the deck callback time histogram since start (ms): 1 us to 10 s, 4 % per bin."""
 
-# name: (default, description, (min, max) or None)
+CONFIG_FIELDS = {('newmark_' if f.name in ('beta', 'gamma') else '') + f.name: f.name
+                 for f in dataclasses.fields(SimulatorConfig)}
+"""Parameter name -> the :class:`SimulatorConfig` field it sets (and takes its default from)."""
+
+FROM_CONFIG = object()
+"""Default of a parameter in CONFIG_FIELDS: the field's default in :class:`SimulatorConfig`."""
+
+# name: (default, description, (min, max), a joint of joint_ranges (its range) or None).
+# params_file is declared first; the joint ranges come from the gangway file it names.
 PARAMETERS = {
     'params_file': ('', 'gangway parameter file (schema of config/g25.yaml); empty: the '
                     'bundled config/g25.yaml', None),
     'initial_luff_rad': (0.0, 'luff angle held before the first joint command (rad, + raises '
-                         'the tip)', (-0.4363, 0.4363)),
+                         'the tip)', 'luff'),
     'initial_slew_rad': (0.0, 'slew angle held before the first joint command (rad)',
                          (-math.pi, math.pi)),
     'initial_telescope_m': (25.0, 'gangway length held before the first joint command (m, '
-                            'hinge to tip)', (16.0, 25.0)),
+                            'hinge to tip)', 'telescope'),
     'wind_x_m_s': (0.0, 'constant wind in deck x (m/s) until a wind message arrives',
                    (-60.0, 60.0)),
     'wind_y_m_s': (0.0, 'constant wind in deck y (m/s) until a wind message arrives',
@@ -44,28 +53,29 @@ PARAMETERS = {
                    (-60.0, 60.0)),
     'output_rate_hz': (0.0, 'rate of tip deflection and base stress in stamp time (Hz); 0: one '
                        'output per deck sample', (0.0, 1000.0)),
-    'time_step_s': (0.0025, 'internal Newmark time step (s)', (1e-4, 0.02)),
-    'newmark_beta': (0.25, 'Newmark beta (0.25: average acceleration)', (0.0, 0.5)),
-    'newmark_gamma': (0.5, 'Newmark gamma', (0.5, 1.0)),
-    'vertical_modes': (6, 'modes kept in the vertical plane', (1, 40)),
-    'horizontal_modes': (10, 'modes kept in the horizontal plane (bending and torsion)',
+    'time_step_s': (FROM_CONFIG, 'internal Newmark time step (s)', (1e-4, 0.02)),
+    'newmark_beta': (FROM_CONFIG, 'Newmark beta (0.25: average acceleration)', (0.0, 0.5)),
+    'newmark_gamma': (FROM_CONFIG, 'Newmark gamma', (0.5, 1.0)),
+    'vertical_modes': (FROM_CONFIG, 'modes kept in the vertical plane', (1, 40)),
+    'horizontal_modes': (FROM_CONFIG, 'modes kept in the horizontal plane (bending and torsion)',
                          (1, 40)),
-    'length_spacing_m': (0.1, 'spacing of the precomputed gangway-length grid (m)',
+    'length_spacing_m': (FROM_CONFIG, 'spacing of the precomputed gangway-length grid (m)',
                          (0.01, 1.0)),
-    'dead_weight': (True, 'include gravity: outputs are total, not only dynamic, values', None),
-    'luff_drive': ('kinematic', "'kinematic' (follow the commanded luff) or 'torque' (driven "
+    'dead_weight': (FROM_CONFIG, 'include gravity: outputs are total, not only dynamic, values',
+                    None),
+    'luff_drive': (FROM_CONFIG, "'kinematic' (follow the commanded luff) or 'torque' (driven "
                    'by the luff effort)', None),
-    'slew_drive': ('kinematic', "'kinematic' (follow the commanded slew) or 'torque' (driven "
+    'slew_drive': (FROM_CONFIG, "'kinematic' (follow the commanded slew) or 'torque' (driven "
                    'by the slew effort)', None),
-    'speed_resolution_m_s': (0.05, 'telescope speed step at which the system matrices are '
-                             'refactorized (m/s)', (0.001, 1.0)),
-    'wind_resolution_m_s': (0.25, 'wind speed step at which the aerodynamic damping is '
+    'speed_resolution_m_s': (FROM_CONFIG, 'telescope speed step at which the system matrices '
+                             'are refactorized (m/s)', (0.001, 1.0)),
+    'wind_resolution_m_s': (FROM_CONFIG, 'wind speed step at which the aerodynamic damping is '
                             'refactorized (m/s)', (0.01, 10.0)),
-    'max_wind_m_s': (80.0, 'wind normal to the boom above this damps as at this speed (its '
-                     'drag load stays exact) (m/s)', (1.0, 200.0)),
-    'wind_drag': ('linear', "'linear' (eq. 2.9, with aerodynamic damping) or 'quadratic' "
+    'max_wind_m_s': (FROM_CONFIG, 'wind normal to the boom above this damps as at this speed '
+                     '(its drag load stays exact) (m/s)', (1.0, 200.0)),
+    'wind_drag': (FROM_CONFIG, "'linear' (eq. 2.9, with aerodynamic damping) or 'quadratic' "
                   '(eq. 2.8, per node)', None),
-    'angular_acceleration_cutoff_hz': (2.0, 'low-pass cut-off of the deck angular '
+    'angular_acceleration_cutoff_hz': (FROM_CONFIG, 'low-pass cut-off of the deck angular '
                                        'acceleration differentiated from the gyro (Hz)',
                                        (0.01, 50.0)),
     'deck_stale_s': (0.5, 'deck motion older than this (s, wall time) raises a diagnostics '
@@ -76,6 +86,20 @@ PARAMETERS = {
     'reject_log_period_s': (5.0, 'at most one log line per this many seconds about refused '
                             'messages (the counters count them all)', (0.0, 3600.0)),
 }
+if not set(CONFIG_FIELDS) <= set(PARAMETERS):
+    raise ImportError('SimulatorConfig fields without a parameter: '
+                      f'{sorted(set(CONFIG_FIELDS) - set(PARAMETERS))}')
+PARAMETERS.update({name: (getattr(SimulatorConfig(), CONFIG_FIELDS[name]), description, bounds)
+                   for name, (default, description, bounds) in PARAMETERS.items()
+                   if default is FROM_CONFIG})
+
+
+def declared_table(params):
+    """PARAMETERS after ``params_file``, each joint's range taken from the gangway ``params``."""
+    ranges = joint_ranges(params)
+    return {name: (default, description, ranges[bounds] if isinstance(bounds, str) else bounds)
+            for name, (default, description, bounds) in PARAMETERS.items()
+            if name != 'params_file'}
 
 
 class SimulatorNode(Node):
@@ -83,20 +107,14 @@ class SimulatorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('simulator_node', **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, {'params_file': PARAMETERS['params_file']})
+        params = load_params(p['params_file'] or None)
+        p.update(declare_parameters(self, declared_table(params)))
         self.p = p
-        config = SimulatorConfig(
-            time_step_s=p['time_step_s'], beta=p['newmark_beta'], gamma=p['newmark_gamma'],
-            vertical_modes=p['vertical_modes'], horizontal_modes=p['horizontal_modes'],
-            length_spacing_m=p['length_spacing_m'], dead_weight=p['dead_weight'],
-            luff_drive=p['luff_drive'], slew_drive=p['slew_drive'],
-            speed_resolution_m_s=p['speed_resolution_m_s'],
-            wind_resolution_m_s=p['wind_resolution_m_s'], max_wind_m_s=p['max_wind_m_s'],
-            wind_drag=p['wind_drag'],
-            angular_acceleration_cutoff_hz=p['angular_acceleration_cutoff_hz'])
+        config = SimulatorConfig(**{field: p[name] for name, field in CONFIG_FIELDS.items()})
         rate = p['output_rate_hz']
         self.pipeline = SimulatorPipeline(
-            load_params(p['params_file'] or None), config,
+            params, config,
             {'luff': p['initial_luff_rad'], 'slew': p['initial_slew_rad'],
              'telescope': p['initial_telescope_m']},
             output_period_s=1.0 / rate if rate > 0 else 0.0,
