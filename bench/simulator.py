@@ -3,7 +3,7 @@
 Three workloads, all planes on: (a) fixed length under deck motion, (b) telescoping between
 16 and 25 m under deck motion, (c) every manoeuvre and load at once (luff, slew, telescope,
 deck motion, gusty wind). Each runs on the node's path (one call per message) and on the
-replay's (``advance_stream``), printed as real-time factor and as a ratio against a naive
+replay's (the whole stream in one push), both through the stream rule, printed as real-time factor and as a ratio against a naive
 baseline measured in the same process: the full finite-element model of both planes with a
 full Newmark solve every step (no modal reduction), fed the same loads.
 
@@ -19,10 +19,10 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from g25_dynamics import beam, kernel, reduction  # noqa: E402
-from g25_dynamics.joints import JOINT_NAMES  # noqa: E402
+from g25_dynamics import beam, inputs, kernel, reduction  # noqa: E402
 from g25_dynamics.newmark import Newmark  # noqa: E402
 from g25_dynamics.simulator import Simulator, SimulatorConfig  # noqa: E402
+from g25_dynamics.stream import GangwayStream  # noqa: E402
 from g25_io.params_file import load_params  # noqa: E402
 
 RATE_HZ = 200.0
@@ -74,7 +74,8 @@ def naive_baseline(params, seconds, dt):
 
 
 def workload(params, seconds, telescope=False, everything=False):
-    """Input messages of a workload: (stamps, kinds, rows) as ``Simulator.advance_stream`` takes.
+    """Input messages of a workload in arrival order: (kinds, stamps ns, rows) as
+    ``GangwayStream.push`` takes them.
 
     Deck motion at 200 Hz; with ``telescope`` joint commands at 10 Hz run the telescope
     16 -> 25 -> 16 m every 24 s; with ``everything`` they also luff and slew, and a gusty wind
@@ -82,57 +83,46 @@ def workload(params, seconds, telescope=False, everything=False):
     """
     t, f, omega = deck_motion(seconds)
     lo, hi = params.extension.retracted_length_m, params.extension.extended_length_m
-    gravity = np.tile([0.0, 0.0, params.loads.gravity_m_s2], (t.size, 1))
-    rows = [np.hstack([f, omega, gravity])]
+    rows = [inputs.deck_rows(f, omega)]
     kinds = [np.full(t.size, kernel.DECK)]
     stamps = [t]
     if telescope or everything:
         tj = t[::20] - 1e-4
         out = (tj % 24.0) < 12.0
-        joints = np.full((tj.size, kernel.ROW), np.nan)
-        joints[:, 2] = np.where(out, hi, lo)
-        if everything:
-            joints[:, 0] = np.where(out, 0.2, -0.2)
-            joints[:, 1] = np.where(out, 1.2, 0.0)
-        rows.append(joints)
+        joints = [inputs.joint_command_row(
+            {'telescope': hi if o else lo} if not everything else
+            {'luff': 0.2 if o else -0.2, 'slew': 1.2 if o else 0.0, 'telescope': hi if o else lo})
+            for o in out]
+        rows.append(np.array(joints))
         kinds.append(np.full(tj.size, kernel.JOINTS))
         stamps.append(tj)
     if everything:
         tw = t[::20] - 2e-4
-        wind = np.zeros((tw.size, kernel.ROW))
-        wind[:, 0] = 12.0 + np.cumsum(np.random.default_rng(2).normal(0, 0.05, tw.size))
-        wind[:, 1] = 3.0
-        rows.append(wind)
+        speed = 12.0 + np.cumsum(np.random.default_rng(2).normal(0, 0.05, tw.size))
+        rows.append(np.array([inputs.wind_row([v, 3.0, 0.0]) for v in speed]))
         kinds.append(np.full(tw.size, kernel.WIND))
         stamps.append(tw)
     stamps, kinds, rows = np.concatenate(stamps), np.concatenate(kinds), np.vstack(rows)
     order = np.argsort(stamps, kind='stable')
-    return stamps[order], kinds[order], rows[order]
+    return kinds[order], np.round(stamps[order] * 1e9).astype(np.int64), rows[order]
 
 
-def per_message(params, config, inputs, seconds, start_length):
-    """The node's path: one Simulator call per message (set_* then advance for deck samples)."""
-    sim = Simulator(params, config, initial_joints={'telescope': start_length})
-    stamps, kinds, rows = inputs
+def per_message(params, config, messages, seconds, start_length):
+    """The node's path: every message pushed alone through the stream rule."""
+    stream = GangwayStream(params, config, {'telescope': start_length})
+    kinds, stamps, rows = messages
 
     def run():
-        for t, kind, row in zip(stamps, kinds, rows):
-            if kind == kernel.DECK:
-                sim.set_deck_motion(t, row[:3], row[3:6])
-                sim.advance(t)
-            elif kind == kernel.JOINTS:
-                sim.set_joints(t, {name: v for name, v in zip(JOINT_NAMES, row[:3])
-                                   if not np.isnan(v)})
-            else:
-                sim.set_wind(t, row[:3])
+        for kind, stamp, row in zip(kinds, stamps, rows):
+            stream.push([kind], [stamp], [row])
 
     return rate(run, seconds)
 
 
-def stream(params, config, inputs, seconds, start_length):
-    """The replay's path: every message through ``advance_stream`` in compiled calls."""
-    sim = Simulator(params, config, initial_joints={'telescope': start_length})
-    return rate(lambda: sim.advance_stream(*inputs), seconds)
+def whole_stream(params, config, messages, seconds, start_length):
+    """The replay's path: every message through the stream rule in one push."""
+    stream = GangwayStream(params, config, {'telescope': start_length})
+    return rate(lambda: stream.push(*messages), seconds)
 
 
 def main():
@@ -151,9 +141,9 @@ def main():
              ('(b) telescoping 16-25 m, deck motion', workload(params, args.seconds, True), lo),
              ('(c) luff + slew + telescope + deck + wind',
               workload(params, args.seconds, everything=True), lo))
-    for name, inputs, start in loads:
-        for path, measure in (('per message', per_message), ('stream', stream)):
-            value = measure(params, config, inputs, args.seconds, start)
+    for name, messages, start in loads:
+        for path, measure in (('per message', per_message), ('stream', whole_stream)):
+            value = measure(params, config, messages, args.seconds, start)
             print(f'{name + ", " + path:58s} {value:12.1f} {value / baseline:11.1f}')
 
 

@@ -1,6 +1,5 @@
 # Parameters of the g25_monitor nodes (ROS 2 params file: --ros-args --params-file).
-# The values are the defaults the nodes declare; each line says what it is. A value set
-# otherwise on purpose says so in its comment: 'override: why' (test_node_parameters.py).
+# The values are the defaults the nodes declare; each line says what it is.
 simulator_node:
   ros__parameters:
     params_file: ''  # gangway parameter file (schema of config/g25.yaml); empty: the bundled config/g25.yaml

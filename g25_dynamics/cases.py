@@ -198,13 +198,13 @@ def run_scenario(params, case, config=SimulatorConfig()):
     out['telescope_m'] = np.empty(times.size)
     for k, t in enumerate(times):
         while targets and targets[0][0] <= t:
-            sim.set_joints(t, targets.pop(0)[1])
+            sim.set_joints(targets.pop(0)[1])
         while tips and tips[0][0] <= t:
             sim.set_tip_force(tips.pop(0)[1])
         if case.efforts is not None:
-            sim.set_joints(t, {}, efforts=case.efforts(t))
+            sim.set_joints({}, efforts=case.efforts(t))
         if wind is not None:
-            sim.set_wind(t, wind[k])
+            sim.set_wind(wind[k])
         sim.set_deck_motion(t, forces[k])
         response = sim.advance(t)
         for key in keys:

@@ -1,26 +1,28 @@
 """Compiled stepping loop of the :class:`~g25_dynamics.simulator.Simulator`.
 
-One call advances both planes through a run of samples: per internal step the joint drives
+One call advances both planes through a run of input rows: per internal step the joint drives
 move (:func:`g25_dynamics.joints.drive_step`), the modal basis follows the telescope length
 over the precomputed grid (state projected, :mod:`g25_dynamics.reduction`), the deck reading
 is interpolated between samples, the loads are formed in the boom axes and the Newmark
-transition z ← A z + B s of the current configuration is applied. A configuration (length,
+transition z <- A z + B s of the current configuration is applied. A configuration (length,
 telescope speed, wind damping) met for the first time has no transition yet: the loop then
-returns early with its key, the simulator computes it and calls again to resume.
+returns early with its key, the simulator files it and calls again to resume.
 
-Array layouts (all float64 unless said):
+Time is the simulator's own clock, seconds since its start; the clock is the count of steps
+taken (``KernelState.steps``), never a sum of steps, so a stamp's sub-steps do not depend on
+where the record started.
 
-* ``scalars``: time, previous deck time, deck time, tip force, luff effort, slew effort;
-* ``flags`` (int64): grid index, luff torque-driven, slew torque-driven, dead weight,
-  first deck sample still to come;
-* ``drives`` (6, 3): position, velocity, acceleration, target, rate, max acceleration of
-  luff, slew, telescope (max acceleration of luff and slew is refreshed from ``inertia``);
-* ``deck`` (6, 3): previous and current specific force, angular velocity, filtered angular
-  acceleration, gravity reading, wind velocity;
-* per plane, tables indexed by grid index: ``out`` (G, m, n), ``res`` (G, m, k), transfers
-  ``up``/``down`` (G-1, n, n); transitions ``A`` (C, 3N, 3N), ``B`` (C, 3N, K) in slots
-  found through ``slot`` (G, speed levels, wind levels).
+Input rows (:data:`ROW` values, by kind):
+
+* ``DECK``: specific force (3, m/s^2), angular velocity (3, rad/s), orientation quaternion
+  x, y, z, w (4), and in column ``DECK_GIVEN`` the bits ``OMEGA_GIVEN``, ``ORIENTATION_GIVEN``
+  of what the sample gives (an absent angular velocity holds the last one, an absent
+  orientation the last gravity reading);
+* ``JOINTS``: target positions (3: luff rad, slew rad, telescope m), velocities (3), efforts
+  (3), NaN where not given, and in column ``JOINT_GIVEN`` a bit per given column;
+* ``WIND``: wind velocity (3, m/s in ``deck``); ``ADVANCE``: only the stamp.
 """
+from collections import namedtuple
 import math
 
 import numba
@@ -31,11 +33,51 @@ from g25_dynamics.joints import drive_step
 OK, NEEDS_VERTICAL, NEEDS_HORIZONTAL = 0, 1, 2
 ADVANCE, DECK, JOINTS, WIND = 0, 1, 2, 3
 """Kinds of input rows: a time to advance to, a deck sample, joint targets/efforts, wind."""
-ROW = 9
-"""Values per input row: deck f (3), ω (3), gravity reading (3); joints targets (3), luff and
-slew efforts (2), NaN where not given; wind velocity (3)."""
+ROW = 12
+"""Values per input row (layouts in the module docstring)."""
+DECK_GIVEN, JOINT_GIVEN = 10, 9
+"""Columns of the given-bits of deck and joint rows."""
+OMEGA_GIVEN, ORIENTATION_GIVEN = 1, 2
 OUTPUTS = 9
 """Per sample: tip x, tip z, tip twist, stress x at 3 sections, stress z at 3 sections."""
+
+POSITION, VELOCITY, ACCELERATION, TARGET, RATE, MAX_ACCELERATION = range(6)
+"""Rows of ``KernelState.drives`` (6, 3); columns luff, slew, telescope."""
+PREVIOUS_FORCE, FORCE, ANGULAR_VELOCITY, ANGULAR_ACCELERATION, GRAVITY, WIND_VELOCITY = range(6)
+"""Rows of ``KernelState.deck`` (6, 3): the deck readings in frame ``deck`` (m/s^2, rad/s,
+rad/s^2 low-passed, the gravity reading, the wind in m/s)."""
+
+KernelState = namedtuple('KernelState', [
+    'steps',          # int64 (1,): internal steps taken since the start; time = steps * dt
+    'grid_index',     # int64 (1,): length-grid point whose modal basis is in use
+    'awaiting_deck',  # int64 (1,): 1 until the first deck sample
+    'deck_time_s',    # (2,): times of the previous and the latest deck sample (s)
+    'tip_force_n',    # (1,): vertical point force at the tip (N, negative down)
+    'efforts',        # (2,): luff and slew drive efforts (N m) of a torque drive
+    'drives',         # (6, 3): rows POSITION ... MAX_ACCELERATION
+    'deck',           # (6, 3): rows PREVIOUS_FORCE ... WIND_VELOCITY
+    'z_vertical',     # (3 n_v,): vertical plane state [q, dq/dt, d2q/dt2]
+    'z_horizontal',   # (3 n_h,): horizontal plane state
+    'last',           # (OUTPUTS,): the latest response
+])
+"""The simulator's whole state: every array is changed in place by :func:`advance_samples`."""
+
+KernelOptions = namedtuple('KernelOptions', [
+    'dt', 'cutoff_hz', 'speed_resolution', 'wind_resolution', 'drag_factor', 'grid_origin',
+    'grid_spacing', 'gravity', 'quadratic_drag', 'luff_torque_driven', 'slew_torque_driven',
+    'dead_weight', 'luff_drive_torque', 'slew_drive_torque'])
+"""Constants of a configuration: step (s), angular-acceleration cut-off (Hz), speed and wind
+resolutions (m/s), 1/2 rho C_D L_eff, first grid length and spacing (m), g (m/s^2), the drive
+and drag switches, the luff and slew drive torques (N m)."""
+
+PlaneTables = namedtuple('PlaneTables', [
+    'outputs', 'residual', 'up', 'down', 'dead_weight', 'node_velocity', 'node_wind',
+    'inertia', 'slot', 'A', 'B'])
+"""Tables of one plane indexed by grid point: ``outputs`` (G, m, n), ``residual`` (G, m, k),
+transfers ``up``/``down`` (G-1, n, n), ``dead_weight`` (G, m) static output per unit
+gravity, ``node_velocity``/``node_wind`` (quadratic drag, horizontal), ``inertia`` (G,) about
+the drive axis; transitions ``A`` (C, 3N, 3N), ``B`` (C, 3N, K) in slots ``slot`` (G, speed
+levels, wind levels)."""
 
 
 @numba.njit(cache=True)
@@ -96,149 +138,201 @@ def dead_weight_outputs(table, length, grid_origin, grid_spacing, gravity_normal
 
 
 @numba.njit(cache=True)
-def advance_samples(stamps, kinds, rows, dt, cutoff_hz, speed_res,
-                    wind_res, drag_factor, grid_origin, grid_spacing, scalars, flags, drives,
-                    deck, inertia, torques, z_v, z_h, out_v, res_v, up_v, down_v, dw_v, out_h,
-                    res_h, up_h, down_h, dw_h, node_velocity, node_wind, quadratic_drag, slot_v,
-                    slot_h, A_v, B_v, A_h, B_h, outputs, last, start, resumed):
+def gravity_reading(q, gravity):
+    """What an accelerometer at rest reads of gravity in ``deck``: R^T (0, 0, g) (m/s^2), for
+    the quaternion ``q`` (x, y, z, w, normalized here) rotating ``deck`` into the world frame
+    (REP-103); R^T e_z is the third row of R."""
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    x, y, z, w = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
+    out = np.empty(3)
+    out[0] = gravity * 2.0 * (x * z - y * w)
+    out[1] = gravity * 2.0 * (y * z + x * w)
+    out[2] = gravity * (1.0 - 2.0 * (x * x + y * y))
+    return out
+
+
+@numba.njit(cache=True)
+def _apply_deck(state, row, stamp, options):
+    """Take a deck sample at ``stamp``: the readings and the filtered angular acceleration."""
+    deck = state.deck
+    given = int(row[DECK_GIVEN])
+    first = state.awaiting_deck[0] == 1
+    previous = state.steps[0] * options.dt if first else state.deck_time_s[1]
+    interval = stamp - previous
+    omega = row[3:6].copy() if given & OMEGA_GIVEN else deck[ANGULAR_VELOCITY].copy()
+    if not first and interval > 0:
+        gain = 1.0 - math.exp(-2.0 * math.pi * options.cutoff_hz * interval)
+        for c in range(3):
+            deck[ANGULAR_ACCELERATION, c] += gain * (
+                (omega[c] - deck[ANGULAR_VELOCITY, c]) / interval - deck[ANGULAR_ACCELERATION, c])
+    deck[PREVIOUS_FORCE] = deck[FORCE]
+    deck[FORCE] = row[0:3]
+    deck[ANGULAR_VELOCITY] = omega
+    if given & ORIENTATION_GIVEN:
+        deck[GRAVITY] = gravity_reading(row[6:10], options.gravity)
+    state.deck_time_s[0], state.deck_time_s[1] = previous, stamp
+    state.awaiting_deck[0] = 0
+
+
+@numba.njit(cache=True)
+def _apply_joints(state, row, options):
+    """Joint targets and efforts from the time reached (a torque-driven angle has no target)."""
+    given = int(row[JOINT_GIVEN])
+    for j in range(3):
+        torque_driven = (j == 0 and options.luff_torque_driven) or \
+            (j == 1 and options.slew_torque_driven)
+        if given & (1 << j) and not torque_driven:
+            state.drives[TARGET, j] = row[j]
+    for j in range(2):
+        if given & (1 << (6 + j)):
+            state.efforts[j] = row[6 + j]
+
+
+@numba.njit(cache=True)
+def respond(state, options, vertical, horizontal, loads_v, loads_h):
+    """The latest response into ``state.last``: both planes, dead weight added when on."""
+    z_v, z_h, drives = state.z_vertical, state.z_horizontal, state.drives
+    g = state.grid_index[0]
+    v = _plane_outputs(z_v, z_v.size // 3, options.luff_torque_driven, -1.0,
+                       vertical.outputs[g], vertical.residual[g], loads_v)
+    h = _plane_outputs(z_h, z_h.size // 3, options.slew_torque_driven, 1.0,
+                       horizontal.outputs[g], horizontal.residual[g], loads_h)
+    if options.dead_weight:
+        axes = boom_axes(drives[POSITION, 0], drives[POSITION, 1])
+        gravity = state.deck[GRAVITY]
+        v += dead_weight_outputs(vertical.dead_weight, drives[POSITION, 2], options.grid_origin,
+                                 options.grid_spacing, _dot3(gravity, axes[2]))
+        h += dead_weight_outputs(horizontal.dead_weight, drives[POSITION, 2],
+                                 options.grid_origin, options.grid_spacing,
+                                 _dot3(gravity, axes[0]))
+    last = state.last
+    last[0], last[1], last[2] = h[0], v[0], h[1]
+    for c in range(3):
+        last[3 + c] = h[2 + c]
+        last[6 + c] = v[1 + c]
+
+
+@numba.njit(cache=True)
+def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, loads_v,
+                    loads_h, outputs, start, resumed):
     """Apply input rows ``start:`` in order; returns (status, row, speed level, wind level, index).
 
-    Row i is of kind ``kinds[i]`` with values ``rows[i]`` (see :data:`ROW`): joint targets,
-    efforts and wind apply from the time reached; a deck sample or an ADVANCE row advances to
-    ``stamps[i]``. ``outputs[i]`` receives the response after each row; ``last`` holds the
-    latest response. ``drag_factor`` is
-    ½ ρ C_D L_eff; ``torques`` (2,) the luff and slew drive torques (N*m) that set their
-    accelerations through ``inertia`` (2, G). The dynamics see the deck reading less gravity;
-    with dead weight on, its static response (``dw_v``, ``dw_h``: :func:`dead_weight_outputs`)
-    is added to the outputs. With ``quadratic_drag`` the wind load is
-    ½ ρ C_D L_eff (V - v̇)|V - v̇| per node (``node_velocity``, ``node_wind``: see
-    :class:`~g25_dynamics.reduction.ReducedPlane`): its steady part V|V| is the wind load, the
+    Joint and wind rows apply from the time reached; a deck or ADVANCE row advances to its
+    stamp (s since the start) in whole steps of ``options.dt`` (the step count at a stamp is
+    floor(stamp / dt)). ``outputs[i]`` receives the response after row i. ``loads_v`` and
+    ``loads_h`` hold each plane's load scalars of the last step (see
+    :class:`~g25_dynamics.transitions.PlaneSystem`). The dynamics see the deck reading less
+    gravity; with dead weight on, the static response to gravity at the exact length and
+    angles is added to the outputs. With quadratic drag the wind load is
+    1/2 rho C_D L_eff (V - v')|V - v'| per node: its steady part V|V| is the wind load, the
     rest enters as modal forces after the other horizontal loads, and the linear aerodynamic
-    damping is off. On a NEEDS_*
-    status the loop stopped before a
-    step whose transition is missing (at that sample, grid index and levels); call again
-    with ``start`` = that sample and ``resumed`` = True.
+    damping is off. On a NEEDS_* status the loop stopped before a step whose transition is
+    missing (at that row, grid index and levels): call again with ``start`` = that row and
+    ``resumed`` = True.
     """
-    n_v_all = z_v.size // 3
-    n_h_all = z_h.size // 3
-    torque_v, torque_h = flags[1] == 1, flags[2] == 1
-    loads_v = np.zeros(B_v.shape[2])
-    loads_h = np.zeros(B_h.shape[2])
-    speed_mid = (slot_v.shape[1] - 1) // 2
-    speed_top = speed_mid
-    wind_top = slot_h.shape[2] - 1
+    # The arrays, unpacked once: the step loop then touches no tuple (no reference counts).
+    drives, deck, steps, grid_index = state.drives, state.deck, state.steps, state.grid_index
+    deck_time, z_v, z_h = state.deck_time_s, state.z_vertical, state.z_horizontal
+    A_v, B_v, slot_v, up_v, down_v = (vertical.A, vertical.B, vertical.slot, vertical.up,
+                                      vertical.down)
+    A_h, B_h, slot_h, up_h, down_h = (horizontal.A, horizontal.B, horizontal.slot,
+                                      horizontal.up, horizontal.down)
+    inertia_v, inertia_h = vertical.inertia, horizontal.inertia
+    node_velocity, node_wind = horizontal.node_velocity, horizontal.node_wind
+    dt = options.dt
+    torque_v, torque_h = options.luff_torque_driven, options.slew_torque_driven
+    n_v_all, n_h_all = z_v.size // 3, z_h.size // 3
     last_index = up_v.shape[0]
+    speed_top = (slot_v.shape[1] - 1) // 2
+    wind_top = slot_h.shape[2] - 1
     for i in range(start, stamps.size):
-        stamp = stamps[i]
         kind = kinds[i]
         if kind == JOINTS:
-            for j in range(3):
-                torque_driven = (j == 0 and torque_v) or (j == 1 and torque_h)
-                if not np.isnan(rows[i, j]) and not torque_driven:
-                    drives[3, j] = rows[i, j]
-            for j in range(2):
-                if not np.isnan(rows[i, 3 + j]):
-                    scalars[4 + j] = rows[i, 3 + j]
-            outputs[i] = last
+            _apply_joints(state, rows[i], options)
+            outputs[i] = state.last
+            resumed = False
             continue
         if kind == WIND:
-            deck[5] = rows[i, :3]
-            outputs[i] = last
+            deck[WIND_VELOCITY] = rows[i, :3]
+            outputs[i] = state.last
+            resumed = False
             continue
         if kind == DECK and not (resumed and i == start):
-            previous = scalars[0] if flags[4] == 1 else scalars[2]
-            interval = stamp - previous
-            if flags[4] == 0 and interval > 0:
-                gain = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * interval)
-                for c in range(3):
-                    deck[3, c] += gain * ((rows[i, 3 + c] - deck[2, c]) / interval - deck[3, c])
-            deck[0] = deck[1]
-            deck[1] = rows[i, 0:3]
-            deck[2] = rows[i, 3:6]
-            deck[4] = rows[i, 6:9]
-            scalars[1], scalars[2] = previous, stamp
-            flags[4] = 0
-        steps = int(math.floor((stamp - scalars[0]) / dt + 1e-9))
-        for _ in range(steps):
+            _apply_deck(state, rows[i], stamps[i], options)
+        target = int(math.floor(stamps[i] / dt + 1e-9))
+        moved_any = False
+        while steps[0] < target:
             # Drives (kinematic ones: a torque-driven angle is a state of its plane).
             moved = drives[:3].copy()
             for j in range(3):
                 if not ((j == 0 and torque_v) or (j == 1 and torque_h)):
-                    moved[0, j], moved[1, j], moved[2, j] = drive_step(
-                        drives[0, j], drives[1, j], drives[3, j], drives[4, j], drives[5, j], dt)
-            index = min(max(int(round((moved[0, 2] - grid_origin) / grid_spacing)), 0),
-                        last_index)
-            speed_level = min(max(int(round(moved[1, 2] / speed_res)), -speed_top), speed_top)
-            axes = boom_axes(moved[0, 0], moved[0, 1])
-            normal = _dot3(deck[5], axes[0])
-            wind_level = 0 if quadratic_drag else min(int(round(abs(normal) / wind_res)),
-                                                      wind_top)
-            slot_vertical = slot_v[index, speed_level + speed_mid, 0]
-            slot_horizontal = slot_h[index, speed_level + speed_mid, wind_level]
+                    moved[POSITION, j], moved[VELOCITY, j], moved[ACCELERATION, j] = \
+                        drive_step(drives[POSITION, j], drives[VELOCITY, j], drives[TARGET, j],
+                                   drives[RATE, j], drives[MAX_ACCELERATION, j], dt)
+            index = min(max(int(round((moved[POSITION, 2] - options.grid_origin)
+                                      / options.grid_spacing)), 0), last_index)
+            speed_level = min(max(int(round(moved[VELOCITY, 2] / options.speed_resolution)),
+                                  -speed_top), speed_top)
+            axes = boom_axes(moved[POSITION, 0], moved[POSITION, 1])
+            normal = _dot3(deck[WIND_VELOCITY], axes[0])
+            wind_level = 0 if options.quadratic_drag else min(
+                int(round(abs(normal) / options.wind_resolution)), wind_top)
+            slot_vertical = slot_v[index, speed_level + speed_top, 0]
+            slot_horizontal = slot_h[index, speed_level + speed_top, wind_level]
             if slot_vertical < 0:
                 return NEEDS_VERTICAL, i, speed_level, 0, index
             if slot_horizontal < 0:
                 return NEEDS_HORIZONTAL, i, speed_level, wind_level, index
             drives[:3] = moved
-            while flags[0] != index:
-                g = flags[0]
+            while grid_index[0] != index:
+                g = grid_index[0]
                 up = index > g
                 z_v[:] = _project(z_v, n_v_all, 1 if torque_v else 0,
                                   up_v[g] if up else down_v[g - 1])
                 z_h[:] = _project(z_h, n_h_all, 1 if torque_h else 0,
                                   up_h[g] if up else down_h[g - 1])
-                flags[0] = g + 1 if up else g - 1
-            drives[5, 0] = torques[0] / inertia[0, index]
-            drives[5, 1] = torques[1] / inertia[1, index]
+                grid_index[0] = g + 1 if up else g - 1
+            drives[MAX_ACCELERATION, 0] = options.luff_drive_torque / inertia_v[index]
+            drives[MAX_ACCELERATION, 1] = options.slew_drive_torque / inertia_h[index]
             # Loads at the end of the step: deck reading interpolated between samples.
-            t_next = scalars[0] + dt
-            span = scalars[2] - scalars[1]
-            frac = 1.0 if span <= 0 else min(1.0, max(0.0, (t_next - scalars[1]) / span))
-            f = deck[0] + frac * (deck[1] - deck[0]) - deck[4]
-            pitch = _dot3(deck[3], axes[0]) + (0.0 if torque_v else drives[2, 0])
-            yaw = _dot3(deck[3], axes[2]) + (0.0 if torque_h else
-                                             drives[2, 1] * math.cos(drives[0, 0]))
+            t_next = (steps[0] + 1) * dt
+            span = deck_time[1] - deck_time[0]
+            frac = 1.0 if span <= 0 else min(1.0, max(0.0, (t_next - deck_time[0]) / span))
+            f = deck[PREVIOUS_FORCE] + frac * (deck[FORCE] - deck[PREVIOUS_FORCE]) - deck[GRAVITY]
+            pitch = _dot3(deck[ANGULAR_ACCELERATION], axes[0]) + \
+                (0.0 if torque_v else drives[ACCELERATION, 0])
+            yaw = _dot3(deck[ANGULAR_ACCELERATION], axes[2]) + \
+                (0.0 if torque_h else drives[ACCELERATION, 1] * math.cos(drives[POSITION, 0]))
             loads_v[0] = -_dot3(f, axes[2])
             loads_v[1] = -pitch
-            loads_v[2] = scalars[3]
+            loads_v[2] = state.tip_force_n[0]
             loads_h[0] = -_dot3(f, axes[0])
             loads_h[1] = yaw
-            loads_h[2] = drag_factor * normal * abs(normal)
-            if quadratic_drag:
+            loads_h[2] = options.drag_factor * normal * abs(normal)
+            if options.quadratic_drag:
                 # The steady drag keeps its exact static response (load 2); what the
                 # structure's own velocity changes in it enters as modal forces.
                 n_h = node_wind.shape[1]
                 first = n_h_all + (1 if torque_h else 0)
-                relative = normal - node_velocity[flags[0]] @ z_h[first:first + n_h]
-                loads_h[loads_h.size - n_h:] = node_wind[flags[0]] @ (
-                    drag_factor * (relative * np.abs(relative) - normal * abs(normal)))
+                relative = normal - node_velocity[index] @ z_h[first:first + n_h]
+                loads_h[loads_h.size - n_h:] = node_wind[index] @ (
+                    options.drag_factor * (relative * np.abs(relative) - normal * abs(normal)))
             if torque_v:
-                loads_v[3] = scalars[4]
+                loads_v[3] = state.efforts[0]
             if torque_h:
-                loads_h[4] = scalars[5]
+                loads_h[4] = state.efforts[1]
             z_v[:] = A_v[slot_vertical] @ z_v + B_v[slot_vertical] @ loads_v
             z_h[:] = A_h[slot_horizontal] @ z_h + B_h[slot_horizontal] @ loads_h
             if torque_v:
-                drives[0, 0] = drives[3, 0] = z_v[0]
-                drives[1, 0], drives[2, 0] = z_v[n_v_all], z_v[2 * n_v_all]
+                drives[POSITION, 0] = drives[TARGET, 0] = z_v[0]
+                drives[VELOCITY, 0], drives[ACCELERATION, 0] = z_v[n_v_all], z_v[2 * n_v_all]
             if torque_h:
-                drives[0, 1] = drives[3, 1] = z_h[0]
-                drives[1, 1], drives[2, 1] = z_h[n_h_all], z_h[2 * n_h_all]
-            scalars[0] = t_next
-        if steps > 0:
-            g = flags[0]
-            v = _plane_outputs(z_v, n_v_all, torque_v, -1.0, out_v[g], res_v[g], loads_v)
-            h = _plane_outputs(z_h, n_h_all, torque_h, 1.0, out_h[g], res_h[g], loads_h)
-            if flags[3] == 1:
-                axes = boom_axes(drives[0, 0], drives[0, 1])
-                v += dead_weight_outputs(dw_v, drives[0, 2], grid_origin, grid_spacing,
-                                         _dot3(deck[4], axes[2]))
-                h += dead_weight_outputs(dw_h, drives[0, 2], grid_origin, grid_spacing,
-                                         _dot3(deck[4], axes[0]))
-            last[0], last[1], last[2] = h[0], v[0], h[1]
-            for c in range(3):
-                last[3 + c] = h[2 + c]
-                last[6 + c] = v[1 + c]
-        outputs[i] = last
+                drives[POSITION, 1] = drives[TARGET, 1] = z_h[0]
+                drives[VELOCITY, 1], drives[ACCELERATION, 1] = z_h[n_h_all], z_h[2 * n_h_all]
+            steps[0] += 1
+            moved_any = True
+        if moved_any:
+            respond(state, options, vertical, horizontal, loads_v, loads_h)
+        outputs[i] = state.last
         resumed = False
-    return OK, stamps.size, 0, 0, flags[0]
+    return OK, stamps.size, 0, 0, grid_index[0]

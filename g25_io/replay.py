@@ -1,12 +1,12 @@
-"""Offline replay of recorded bags through the same Simulator and MinerAccumulator as the nodes.
+"""Offline replay of recorded bags through the stream rule, the Simulator and the
+MinerAccumulator, as the nodes run them.
 
-The messages are applied as :class:`g25_monitor.pipeline.SimulatorPipeline` applies them live
-(the Simulator is created at the first message's stamp; joint commands and wind go before a
-deck sample of the same stamp; every deck sample advances the simulator to its stamp and
-gives one output), but in bulk: the whole bag becomes one stream of input rows that
-:meth:`Simulator.advance_stream` applies in compiled calls, and the base stress is counted
-in chunks of one second of stamp time. Rainflow counting does not depend on how its
-input is chunked, so the damage is the fatigue node's.
+Each bag's input messages, in the order they were logged (their arrival at the recorder),
+become input rows (:func:`input_rows`) that go through :class:`g25_dynamics.stream.
+GangwayStream`, the rule the simulator node applies to each message as it arrives, in
+compiled chunks; bags follow each other in time order as one stream. The base stress is then
+counted one second of stamp time at a time (rainflow does not depend on how its input is
+chunked), so the damage is the fatigue node's.
 """
 from dataclasses import dataclass
 import math
@@ -15,26 +15,23 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from g25_dynamics import kernel
-from g25_dynamics.simulator import Simulator, output_arrays
+from g25_dynamics import inputs, kernel
+from g25_dynamics.simulator import output_arrays
+from g25_dynamics.stream import GangwayStream
 from g25_fatigue.miner import MinerAccumulator
 from g25_io import bags
 
-DAMAGE_PERIOD_S = 1.0
-"""Stamp time between damage and remaining-life records (s), as the fatigue node publishes."""
+DAMAGE_PERIOD_NS = 1_000_000_000
+"""Stamp time between damage and remaining-life records (ns), as the fatigue node publishes."""
 CHUNK_ROWS = 50_000
-"""Input rows per compiled call: the progress bar's step."""
-
-
-def stamp_seconds(stamp_ns):
-    """Header stamps (ns) as float seconds, computed as ``sec + nanosec * 1e-9`` like rclpy."""
-    stamp_ns = np.asarray(stamp_ns, dtype=np.int64)
-    return (stamp_ns // 1_000_000_000).astype(float) + (stamp_ns % 1_000_000_000) * 1e-9
+"""Input rows per push: the progress bar's step."""
+MAX_REFUSAL_LINES = 5
+"""Warning lines per input and reason; the rest is counted in one more line."""
 
 
 @dataclass
 class ReplayRecord:
-    """What a replay computed: outputs at every deck stamp and damage once a second."""
+    """What a replay computed: outputs at every accepted deck stamp, damage once a second."""
 
     stamp_ns: np.ndarray
     outputs: dict
@@ -43,85 +40,113 @@ class ReplayRecord:
     remaining_life_years: np.ndarray
     accumulator: MinerAccumulator
     bag: bags.BagData
+    records: int
 
 
-_PRIORITY = {kernel.JOINTS: 0, kernel.WIND: 1, kernel.DECK: 2}
-"""Order of inputs with the same stamp: joint commands, wind, then the deck sample."""
+def stamp_seconds(stamp_ns):
+    """Header stamps (ns) as float seconds, ``sec + nanosec * 1e-9`` as rclpy gives them."""
+    stamp_ns = np.asarray(stamp_ns, dtype=np.int64)
+    return (stamp_ns // 1_000_000_000).astype(float) + (stamp_ns % 1_000_000_000) * 1e-9
 
 
-def input_stream(sim, data):
-    """All inputs of a bag as the simulator's input rows, in stamp order.
+def input_rows(data):
+    """Every input message of one bag as the stream rule's rows, in arrival order.
 
-    Returns (stamp_ns, kinds, rows, topic message index) per row.
+    Returns (kinds, stamps_ns, rows, preset codes, message index within its topic). Arrival
+    is the log time; at equal log times joint commands come first, then wind, then deck
+    samples (as the stream rule orders equal stamps).
     """
-    parts = [(data.imu.stamp_ns, kernel.DECK,
-              sim.deck_rows(data.imu.linear_acceleration, data.imu.angular_velocity,
-                            data.imu.orientation))]
+    parts = []
+    if data.imu is not None:
+        imu = data.imu
+        rows = inputs.deck_rows(imu.linear_acceleration, imu.angular_velocity,
+                                imu.orientation, imu.angular_velocity_given)
+        parts.append((imu, kernel.DECK, rows, np.zeros(rows.shape[0], np.int64)))
     if data.joints is not None:
-        n = data.joints.stamp_ns.size
-        joints = np.full((n, kernel.ROW), np.nan)
-        joints[:, :3], joints[:, 3:5] = data.joints.position, data.joints.effort[:, :2]
-        parts.append((data.joints.stamp_ns, kernel.JOINTS, joints))
+        j = data.joints
+        rows = np.zeros((j.stamp_ns.size, kernel.ROW))
+        rows[:, 0:9] = np.hstack([j.position, j.velocity, j.effort])
+        rows[:, kernel.JOINT_GIVEN] = j.given @ (1 << np.arange(9))
+        parts.append((j, kernel.JOINTS, rows, j.refusal))
     if data.wind is not None:
-        n = data.wind.stamp_ns.size
-        wind = np.zeros((n, kernel.ROW))
-        wind[:, :3] = data.wind.velocity
-        parts.append((data.wind.stamp_ns, kernel.WIND, wind))
-    stamp_ns = np.concatenate([p[0] for p in parts])
-    kinds = np.concatenate([np.full(p[0].size, p[1]) for p in parts])
-    rows = np.concatenate([p[2] for p in parts])
-    index = np.concatenate([np.arange(p[0].size) for p in parts])
-    order = np.lexsort((np.vectorize(_PRIORITY.get)(kinds), stamp_ns))
-    return stamp_ns[order], kinds[order], rows[order], index[order]
+        rows = np.zeros((data.wind.stamp_ns.size, kernel.ROW))
+        rows[:, 0:3] = data.wind.velocity
+        parts.append((data.wind, kernel.WIND, rows, np.zeros(rows.shape[0], np.int64)))
+    kinds = np.concatenate([np.full(p[0].stamp_ns.size, p[1]) for p in parts])
+    log_time = np.concatenate([p[0].log_time_ns for p in parts])
+    order = np.lexsort((kinds == kernel.DECK, kinds == kernel.WIND, log_time))
+    return (kinds[order], np.concatenate([p[0].stamp_ns for p in parts])[order],
+            np.concatenate([p[2] for p in parts])[order],
+            np.concatenate([p[3] for p in parts])[order],
+            np.concatenate([np.arange(p[0].stamp_ns.size) for p in parts])[order])
 
 
-def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, progress=True):
-    """Replay bags in time order as one record; returns a :class:`ReplayRecord`.
+def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index):
+    """Warning lines of the refused rows of one bag: the first few per input and reason."""
+    lines = []
+    for kind in np.unique(kinds[codes != 0]):
+        for code in np.unique(codes[(codes != 0) & (kinds == kind)]):
+            mine = np.flatnonzero((kinds == kind) & (codes == code))
+            for i in mine[:MAX_REFUSAL_LINES]:
+                if code in (inputs.UNKNOWN_JOINT, inputs.MALFORMED):
+                    why = f'{inputs.REASONS[code - 1]} (as decoded)'
+                else:
+                    why = inputs.refusal(kind, rows[i], code, columns[i], stamps_ns[i],
+                                         'an earlier one')
+                lines.append(f'{where}: topic {inputs.INPUT_NAMES[kind]}: message {index[i]} '
+                             f'refused: {why}')
+            if mine.size > MAX_REFUSAL_LINES:
+                lines.append(f'{where}: topic {inputs.INPUT_NAMES[kind]}: '
+                             f'{mine.size - MAX_REFUSAL_LINES} more messages refused as '
+                             f'{inputs.REASONS[code - 1]}')
+    return lines
 
-    Raises ValueError naming the bag when no deck motion is usable. Inputs the simulator
-    refuses (a joint command out of range, say) are left out, each with a line in
-    ``record.bag.warnings``, as the node refuses them.
+
+def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, progress=True,
+           max_gap_s=5.0):
+    """Replay bags in time order as one stream; returns a :class:`ReplayRecord`.
+
+    Raises ValueError naming the bags when no deck sample is usable. Inputs the stream rule
+    refuses are left out, each counted in ``record.bag.warnings``, as the node refuses them.
     """
-    data = bags.read_bags(paths)
-    if data.imu is None:
+    data, parts = bags.read_bags(paths)
+    stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
+    stamps, outputs = [], []
+    total = sum(sum(p.messages.values()) for p in parts)
+    with tqdm(total=total, unit='msg', desc='replay', disable=not progress,
+              leave=False) as bar:
+        for part in parts:
+            kinds, stamp_ns, rows, preset, index = input_rows(part)
+            codes, columns = [], []
+            for lo in range(0, kinds.size, CHUNK_ROWS):
+                hi = min(lo + CHUNK_ROWS, kinds.size)
+                result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi])
+                codes.append(result.codes)
+                columns.append(result.columns)
+                stamps.append(result.stamp_ns)
+                outputs.append(result.outputs)
+                bar.update(hi - lo)
+            data.warnings += refusal_warnings(part.paths[0], kinds, stamp_ns, rows,
+                                              np.concatenate(codes), np.concatenate(columns),
+                                              index)
+    stamps = np.concatenate(stamps)
+    if not stamps.size:
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
-    first_ns = min(getattr(data, a).stamp_ns[0] for a in ('imu', 'joints', 'wind')
-                   if getattr(data, a) is not None)
-    sim = Simulator(params, config, start_time_s=float(stamp_seconds([first_ns])[0]),
-                    initial_joints=initial_joints)
-    stamp_ns, kinds, rows, index = input_stream(sim, data)
-    stamps = stamp_seconds(stamp_ns)
-    keep = np.ones(stamps.size, dtype=bool)
-    topic = {kernel.DECK: 'deck/imu', kernel.JOINTS: 'gangway/joint_commands',
-             kernel.WIND: 'wind'}
-    for row, message in sim.invalid_rows(stamps, kinds, rows):
-        if keep[row]:
-            data.warnings.append(f'topic {topic[kinds[row]]}: message {index[row]} refused: '
-                                 f'{message}')
-        keep[row] = False
-    stamp_ns, kinds, rows, stamps = stamp_ns[keep], kinds[keep], rows[keep], stamps[keep]
-    outputs = np.empty((stamps.size, kernel.OUTPUTS))
-    with tqdm(total=stamps.size, unit='msg', desc='replay', disable=not progress,
-              leave=False) as bar:
-        for lo in range(0, stamps.size, CHUNK_ROWS):
-            hi = min(lo + CHUNK_ROWS, stamps.size)
-            outputs[lo:hi] = sim.advance_stream(stamps[lo:hi], kinds[lo:hi], rows[lo:hi])
-            bar.update(hi - lo)
-    deck = kinds == kernel.DECK
-    series = output_arrays(stamps[deck], outputs[deck])
+    series = output_arrays(stamp_seconds(stamps), np.concatenate(outputs))
     acc = MinerAccumulator(curve, hysteresis_pa)
-    damage_t, damage, life = count_damage(acc, stamps[deck], stamp_ns[deck], series)
-    return ReplayRecord(stamp_ns[deck], series, damage_t, damage, life, acc, data)
+    damage_t, damage, life = count_damage(acc, stamps, series)
+    return ReplayRecord(stamps, series, damage_t, damage, life, acc, data, stream.records)
 
 
-def count_damage(acc, stamps, stamp_ns, outputs):
+def count_damage(acc, stamp_ns, outputs):
     """Feed the base stress to ``acc`` one second of stamp time at a time.
 
     Returns the stamps (ns) of the ends of the chunks and the damage and remaining life after
     each, as the fatigue node publishes them.
     """
-    edges = np.flatnonzero(np.diff(np.floor((stamps - stamps[0]) / DAMAGE_PERIOD_S))) + 1
+    stamps = stamp_seconds(stamp_ns)
+    edges = np.flatnonzero(np.diff((stamp_ns - stamp_ns[0]) // DAMAGE_PERIOD_NS)) + 1
     bounds = np.concatenate([[0], edges, [stamps.size]])
     damage, life = [], []
     for lo, hi in zip(bounds[:-1], bounds[1:]):

@@ -1,11 +1,17 @@
 """Synthetic sea trials: spectra, deck kinematics, procedure, IMU stamps."""
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 from scipy import integrate, signal
 
+from g25_dynamics.inputs import joint_ranges
 from g25_io import seatrial as st
+from g25_io.params_file import load_params
+
+PARAMS = load_params()
+G = PARAMS.loads.gravity_m_s2
 
 
 def test_jonswap_integrates_to_hs():
@@ -16,7 +22,7 @@ def test_jonswap_integrates_to_hs():
 
 def _deck_heave(sea, vessel, t, seed):
     omega, amplitude, phase = st.wave_harmonics(sea, np.random.default_rng(seed))
-    coeff = st.vessel_raos(omega, sea.heading_deg, vessel) * amplitude * np.exp(1j * phase)
+    coeff = st.vessel_raos(omega, sea.heading_deg, vessel, G) * amplitude * np.exp(1j * phase)
     x, _, _ = st.harmonic_sum(t, omega, coeff)
     return x[0] + vessel.hinge_m[1] * x[1], omega, amplitude
 
@@ -36,7 +42,7 @@ def test_deck_heave_hs_matches_response_spectrum_and_peak():
     t = np.arange(0.0, 3600.0, 0.1)
     z, _, _ = _deck_heave(sea, vessel, t, seed=5)
     w = np.linspace(0.2, 6.0, 50001)
-    rao = st.vessel_raos(w, sea.heading_deg, vessel)
+    rao = st.vessel_raos(w, sea.heading_deg, vessel, G)
     response = st.jonswap(w, 1.5, 7.0) * np.abs(rao[0] + vessel.hinge_m[1] * rao[1]) ** 2
     assert 4.0 * z.std() == pytest.approx(4.0 * math.sqrt(integrate.trapezoid(response, w)),
                                           rel=0.04)
@@ -57,8 +63,8 @@ def test_uncompensated_hinge_heave_resembles_thesis_measurement():
 def test_at_rest_accelerometer_reads_plus_g():
     n = 10
     zero = (np.zeros(n),) * 3
-    accel, gyro, quat = st.rigid_body_imu(np.zeros(n), zero, zero, (0.0, 10.0, 8.0))
-    np.testing.assert_allclose(accel, np.tile([0.0, 0.0, st.G], (n, 1)))
+    accel, gyro, quat = st.rigid_body_imu(np.zeros(n), zero, zero, (0.0, 10.0, 8.0), G)
+    np.testing.assert_allclose(accel, np.tile([0.0, 0.0, G], (n, 1)))
     np.testing.assert_allclose(gyro, 0.0)
     np.testing.assert_allclose(quat, np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
 
@@ -67,8 +73,8 @@ def test_static_roll_tilts_gravity_and_quaternion():
     phi = np.full(1, 0.1)
     zero = (np.zeros(1),) * 3
     accel, _, quat = st.rigid_body_imu(np.zeros(1), (phi, np.zeros(1), np.zeros(1)), zero,
-                                       (0.0, 0.0, 0.0))
-    np.testing.assert_allclose(accel[0], [0.0, st.G * math.sin(0.1), st.G * math.cos(0.1)])
+                                       (0.0, 0.0, 0.0), G)
+    np.testing.assert_allclose(accel[0], [0.0, G * math.sin(0.1), G * math.cos(0.1)])
     np.testing.assert_allclose(quat[0], [math.sin(0.05), 0.0, 0.0, math.cos(0.05)])
 
 
@@ -78,30 +84,29 @@ def test_imu_kinematics_match_finite_differences():
     t = np.arange(20.0, 40.0, 0.001)
     rng = np.random.default_rng(1)
     omega, amplitude, phase = st.wave_harmonics(spec.sea, rng)
-    coeff = st.vessel_raos(omega, 135.0, spec.vessel) * amplitude * np.exp(1j * phase)
+    coeff = st.vessel_raos(omega, 135.0, spec.vessel, G) * amplitude * np.exp(1j * phase)
     x, xd, xdd = st.harmonic_sum(t, omega, coeff)
     accel, gyro, quat = st.rigid_body_imu(xdd[0], (x[1], xd[1], xdd[1]), (x[2], xd[2], xdd[2]),
-                                          spec.vessel.hinge_m)
+                                          spec.vessel.hinge_m, G)
     r = np.asarray(spec.vessel.hinge_m)
     c1, s1, c2, s2 = np.cos(x[1]), np.sin(x[1]), np.cos(x[2]), np.sin(x[2])
     rot = np.array([[c2, s2 * s1, s2 * c1], [np.zeros_like(c1), c1, -s1],
                     [-s2, c2 * s1, c2 * c1]]).transpose(2, 0, 1)   # Ry(pitch) Rx(roll)
     p = rot @ r + np.stack([0 * x[0], 0 * x[0], x[0]], axis=1)
-    a_world = np.gradient(np.gradient(p, t, axis=0), t, axis=0) + [0.0, 0.0, st.G]
+    a_world = np.gradient(np.gradient(p, t, axis=0), t, axis=0) + [0.0, 0.0, G]
     f = np.einsum('nji,nj->ni', rot, a_world)
     np.testing.assert_allclose(accel[5:-5], f[5:-5], atol=2e-4)
 
 
-@pytest.mark.slow
 def test_compensated_motion_is_small_with_occasional_pulses():
     t = np.arange(0.0, 1800.0, 0.005)
     rng = np.random.default_rng(2)
     sea, vessel = st.SeaState(1.5, 7.0), st.Vessel()
     comp = st.Compensation()
-    accel, gyro, _ = st.deck_imu(t, sea, vessel, rng, comp)
-    free, free_gyro, _ = st.deck_imu(t, sea, vessel, np.random.default_rng(2))
+    accel, gyro, _ = st.deck_imu(t, sea, vessel, rng, comp, gravity=G)
+    free, free_gyro, _ = st.deck_imu(t, sea, vessel, np.random.default_rng(2), gravity=G)
     assert np.abs(gyro).std() < 0.05 * np.abs(free_gyro).std()
-    kicks = np.abs(accel[:, 2] - st.G) > 0.3
+    kicks = np.abs(accel[:, 2] - G) > 0.3
     starts = np.flatnonzero(kicks[1:] & ~kicks[:-1])
     assert 3 <= starts.size <= 60     # a pulse every few minutes, none most of the time
     assert kicks.mean() < 0.02
@@ -118,21 +123,23 @@ def test_hexapod_pulse_returns_the_velocity_it_gave():
 
 
 def test_procedure_order_rate_limits_and_ranges():
-    steps = st.transfer_procedure(300.0)
+    steps = st.transfer_procedure(300.0, PARAMS)
     assert [s.name for s in steps] == ['unstow', 'luff', 'slew', 'extend', 'connected',
                                        'retract', 'slew back', 'stow']
     assert all(a.t1 < b.t0 for a, b in zip(steps, steps[1:]))
     t = np.arange(0.0, 300.0, 0.05)
-    position, velocity = st.sample_joints(t, steps)
-    limits = np.asarray(st.RATE_LIMITS)
+    stow = st.stow_pose(PARAMS)
+    position, velocity = st.sample_joints(t, steps, stow)
+    limits = np.asarray(st.rate_limits(PARAMS))
     assert (np.abs(velocity) <= limits).all()
     assert (np.abs(np.diff(position, axis=0)) / 0.05 <= limits * 1.0001).all()
-    assert position[:, 2].min() >= 16.0 and position[:, 2].max() <= 25.0
-    np.testing.assert_allclose(position[0], st.STOW)
-    np.testing.assert_allclose(position[-1], st.STOW, atol=1e-12)
+    for j, (lo, hi) in enumerate(joint_ranges(PARAMS).values()):
+        assert lo <= position[:, j].min() and position[:, j].max() <= hi
+    np.testing.assert_allclose(position[0], stow)
+    np.testing.assert_allclose(position[-1], stow, atol=1e-12)
     moving = np.abs(velocity) > 1e-9
     for step in steps:
-        inside = (t > step.t0) & (t < step.t1)
+        inside = (t > step.t0 + 1e-9) & (t < step.t1 - 1e-9)  # a step may end on a sample
         expected = [step.joint == j for j in range(3)]
         assert (moving[inside] == expected).all(), step.name
     connected = (t > steps[4].t0) & (t < steps[4].t1)
@@ -143,7 +150,25 @@ def test_procedure_order_rate_limits_and_ranges():
 
 def test_procedure_refuses_a_too_short_duration():
     with pytest.raises(ValueError, match='too short'):
-        st.transfer_procedure(60.0)
+        st.transfer_procedure(60.0, PARAMS)
+
+
+def test_procedure_refuses_a_landing_outside_the_joint_ranges():
+    with pytest.raises(ValueError, match='landing telescope = 26.0 is outside'):
+        st.transfer_procedure(300.0, PARAMS, st.Landing(telescope=26.0))
+
+
+def test_trial_takes_gravity_and_the_stowed_length_from_the_parameters():
+    spec = st.TrialSpec(duration_s=125.0, seed=9, compensation=st.Compensation(residual=0.0))
+    params = dataclasses.replace(
+        PARAMS, loads=dataclasses.replace(PARAMS.loads, gravity_m_s2=9.7),
+        extension=dataclasses.replace(PARAMS.extension, retracted_length_m=16.5))
+    for p in (PARAMS, params):
+        trial = st.sample_trial(spec, p)
+        still = trial['imu_t'] < 1.0   # before any hexapod pulse
+        assert trial['linear_acceleration'][still, 2].mean() == pytest.approx(
+            p.loads.gravity_m_s2, abs=0.01)
+        assert trial['position'][0, 2] == p.extension.retracted_length_m
 
 
 def test_imu_stamps_increase_with_jitter():

@@ -153,7 +153,7 @@ def test_near_rigid_torque_drive_satisfies_newtons_law(joint):
     sim = Simulator(RIGID, dataclasses.replace(COARSE, **drives))
     torque = (PARAMS.joints.luff_torque_n_m if joint == 'luff'
               else PARAMS.joints.slew_torque_n_m)
-    sim.set_joints(0.0, {}, efforts={joint: torque})
+    sim.set_joints({}, efforts={joint: torque})
     t = np.arange(1, 201) * DT
     angle = np.array([(sim.advance(tk), sim.joint_positions[joint])[1] for tk in t])
     m, tee = PARAMS.main_boom, PARAMS.t_boom
@@ -175,7 +175,7 @@ def run_with_excitation(params, config, joints=None, duration=10.0):
     """Tip z under a base sine at 0.95 ω1, per sample (a moving joint takes this path anyway)."""
     sim = Simulator(params, config)
     if joints:
-        sim.set_joints(0.0, joints)
+        sim.set_joints(joints)
     t = np.arange(1, int(round(duration / 0.005)) + 1) * 0.005
     forces = deck_sine(t, 1.0, 0.95 * OMEGA_1)
     z = np.empty(t.size)
@@ -209,7 +209,7 @@ def telescoping_runs():
         sim = Simulator(PARAMS, config, initial_joints={'telescope': start},
                         tip_force_n=0.0 if dead_weight else -3000.0)
         sim.set_tip_force(0.0)
-        sim.set_joints(0.0, {'telescope': end})
+        sim.set_joints({'telescope': end})
         t = np.arange(1, 2801) * 0.005
         z, length, index = (np.empty(t.size) for _ in range(3))
         for i, tk in enumerate(t):
@@ -302,7 +302,7 @@ def test_constant_wind_settles_on_the_static_drag_deflection():
     x, beta = [], []
     for k in range(1, 8001):
         t = 0.01 * k
-        sim.set_wind(t - 0.01, (speed * min(1.0, math.sqrt(t / 20.0)), 0.0, 0.0))
+        sim.set_wind((speed * min(1.0, math.sqrt(t / 20.0)), 0.0, 0.0))
         response = sim.advance(t)
         x.append(response.tip_deflection_x_m)
         beta.append(response.tip_torsion_rad)
@@ -365,7 +365,7 @@ def test_wind_adds_the_aerodynamic_damping_of_the_first_lateral_bending_mode(dra
     decays = {}
     for v_w in (0.0, speed):
         sim = Simulator(UNDAMPED, dataclasses.replace(COARSE, wind_drag=drag))
-        sim.set_wind(0.0, (v_w, 0.0, 0.0))
+        sim.set_wind((v_w, 0.0, 0.0))
         forces = deck_sine(t, 0.0, 1.0)
         pulse = t < 0.3   # a lateral base pulse to start the decay
         forces[pulse, 0] = 2.0 * np.sin(np.pi * t[pulse] / 0.3)
@@ -391,7 +391,9 @@ def snapshot(sim):
     """
     state = {}
     for name, value in vars(sim).items():
-        if isinstance(value, np.ndarray):
+        if hasattr(value, '_fields'):  # the kernel's named state: each of its arrays
+            state.update({f'{name}.{k}': np.copy(v) for k, v in value._asdict().items()})
+        elif isinstance(value, np.ndarray):
             state[name] = value.copy()
         elif isinstance(value, (int, float, bool, str, tuple, type(None), dict)):
             state[name] = repr(value)
@@ -405,8 +407,7 @@ def same(a, b):
 
 
 def state_is_finite(sim):
-    return all(np.all(np.isfinite(v)) for v in vars(sim).values()
-               if isinstance(v, np.ndarray) and v.dtype.kind == 'f')
+    return all(np.all(np.isfinite(v)) for v in sim.state)
 
 
 NAN, INF = float('nan'), float('inf')
@@ -420,15 +421,15 @@ BAD_INPUTS = [
      'orientation'),
     ('deck stamp', lambda s: s.set_deck_motion(NAN, [0, 0, G]), 'stamp'),
     ('deck backwards', lambda s: s.set_deck_motion(0.2, [0, 0, G]), 'backwards'),
-    ('wind nan', lambda s: s.set_wind(1.0, [NAN, 0, 0]), 'wind'),
-    ('wind inf', lambda s: s.set_wind(1.0, [0, -INF, 0]), 'wind'),
+    ('wind nan', lambda s: s.set_wind([NAN, 0, 0]), 'wind'),
+    ('wind inf', lambda s: s.set_wind([0, -INF, 0]), 'wind'),
     ('tip force', lambda s: s.set_tip_force(NAN), 'tip force'),
-    ('luff range', lambda s: s.set_joints(1.0, {'luff': 1.0}), 'luff'),
-    ('telescope range', lambda s: s.set_joints(1.0, {'telescope': 30.0}), 'telescope'),
-    ('telescope nan', lambda s: s.set_joints(1.0, {'telescope': NAN}), 'telescope'),
-    ('slew inf', lambda s: s.set_joints(1.0, {'slew': INF}), 'slew'),
-    ('effort nan', lambda s: s.set_joints(1.0, {}, efforts={'luff': NAN}), 'effort'),
-    ('unknown joint', lambda s: s.set_joints(1.0, {'hoist': 0.0}), 'hoist'),
+    ('luff range', lambda s: s.set_joints({'luff': 1.0}), 'luff'),
+    ('telescope range', lambda s: s.set_joints({'telescope': 30.0}), 'telescope'),
+    ('telescope nan', lambda s: s.set_joints({'telescope': NAN}), 'telescope'),
+    ('slew inf', lambda s: s.set_joints({'slew': INF}), 'slew'),
+    ('effort nan', lambda s: s.set_joints({}, efforts={'luff': NAN}), 'effort'),
+    ('unknown joint', lambda s: s.set_joints({'hoist': 0.0}), 'hoist'),
     ('advance nan', lambda s: s.advance(NAN), 'advance'),
     ('advance backwards', lambda s: s.advance(0.1), 'backwards'),
     ('batch force', lambda s: s.advance_deck_samples(
@@ -449,7 +450,7 @@ def busy_simulator():
     """A simulator with history: deck motion, wind, a tip force, advanced to 0.5 s."""
     def make():
         sim = Simulator(PARAMS, dataclasses.replace(COARSE, dead_weight=True))
-        sim.set_wind(0.0, [8.0, 3.0, 0.0])
+        sim.set_wind([8.0, 3.0, 0.0])
         sim.set_tip_force(-500.0)
         for k in range(1, 101):
             t = 0.005 * k
@@ -506,9 +507,9 @@ def test_batch_path_equals_per_sample_path(dead_weight, joint_moves):
     config = dataclasses.replace(COARSE, dead_weight=dead_weight)
     sims = [Simulator(PARAMS, config, tip_force_n=-400.0) for _ in range(2)]
     for sim in sims:
-        sim.set_wind(0.0, [12.0, -4.0, 0.0])
+        sim.set_wind([12.0, -4.0, 0.0])
         if joint_moves:
-            sim.set_joints(0.0, {'slew': 0.3})
+            sim.set_joints({'slew': 0.3})
     batch, each = sims
     results = []
     for block in range(3):   # three calls: the state carries over between batches
@@ -583,7 +584,7 @@ def test_under_wind_bending_decays_faster_than_torsion():
     """20 m/s wind step (thesis Fig. 4.10): decay rate ζω of tip v (bending) and twist."""
     speed = 20.0
     sim = Simulator(PARAMS, COARSE)
-    sim.set_wind(0.0, (speed, 0.0, 0.0))
+    sim.set_wind((speed, 0.0, 0.0))
     t = np.arange(1, 12001) * 0.005
     out = sim.advance_deck_samples(t, deck_sine(t, 0.0, 1.0))
     q = DRAG * speed ** 2

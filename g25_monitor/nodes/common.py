@@ -6,7 +6,12 @@ from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from threadpoolctl import threadpool_limits
 
-from g25_monitor.pipeline import REASONS, stamp_to_s
+from g25_dynamics.inputs import REASONS
+
+
+def stamp_ns(stamp):
+    """A ``builtin_interfaces/Time`` as integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def declare_parameters(node, table):
@@ -54,7 +59,7 @@ class InputStats:
         age = 'never' if self.last_receipt is None else f'{now - self.last_receipt:.3f}'
         pairs.append((f'{prefix} age_s', age))
         pairs.append((f'{prefix} last_stamp_s', 'none' if self.last_stamp is None
-                      else f'{stamp_to_s(self.last_stamp):.9f}'))
+                      else f'{stamp_ns(self.last_stamp) * 1e-9:.9f}'))
         self.window = self.window_rejected = 0
         return pairs
 

@@ -1,7 +1,8 @@
 """``fatigue_node``: online fatigue life from ``g25/base_stress``, and the MCAP log (CONTRACT.md).
 
 Feeds the base-stress samples to the :class:`~g25_fatigue.miner.MinerAccumulator` through
-:class:`g25_monitor.pipeline.FatiguePipeline` (the code the offline replay runs), publishes
+its checkpointer, each sample admitted by the contract's input rule
+(:func:`g25_dynamics.inputs.admit`, the one the simulator node and the replay apply), publishes
 ``g25/fatigue/damage`` and ``g25/remaining_life`` (transient local) every ``publish_period_s``
 and diagnostics, and checkpoints its state every ``checkpoint_interval_s`` of stamp time and on
 shutdown; a start resumes from the state file.
@@ -35,14 +36,19 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64, Header
 
-from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin
+import numpy as np
+
+from g25_dynamics import inputs, kernel
 from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import Checkpointer, StateFileError, load_state
 from g25_io import contract
+from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin, stamp_ns
 from g25_monitor.nodes.recorder import Recorder
-from g25_monitor.pipeline import FatiguePipeline, Rejected, stamp_to_s
 
+STRESS_KIND = np.array([inputs.STRESS])
+NO_JOINTS = np.zeros(3)
+"""Arguments of :func:`g25_dynamics.inputs.admit` for one base-stress sample."""
 BATCH_SAMPLES = 50
 """Base-stress samples buffered before they are pushed (0.25 s at 200 Hz)."""
 
@@ -86,6 +92,43 @@ PARAMETERS = {
 }
 
 
+class FatiguePipeline:
+    """Accumulate admitted base-stress samples, then checkpoint when due.
+
+    Parameters
+    ----------
+    accumulator : g25_fatigue.miner.MinerAccumulator
+        Fresh, or restored with :func:`g25_fatigue.state.load_state`.
+    checkpointer : g25_fatigue.state.Checkpointer
+        Saves the state every ``interval_s`` of stamp time.
+    """
+
+    def __init__(self, accumulator, checkpointer):
+        self.accumulator = accumulator
+        self.checkpointer = checkpointer
+
+    def base_stress(self, stamps_s, sigma_x_pa, sigma_z_pa):
+        """Accumulate a chunk of samples (s, Pa; rainflow counts the same cycles in any
+        chunking); return True if a checkpoint was saved."""
+        self.accumulator.push(np.asarray(stamps_s), np.asarray(sigma_x_pa),
+                              np.asarray(sigma_z_pa))
+        return self.checkpointer.maybe_save(self.accumulator)
+
+    @property
+    def damage(self):
+        """Damage D of the governing hot spot, as ``g25/fatigue/damage`` publishes it."""
+        return self.accumulator.governing_damage
+
+    @property
+    def remaining_life_years(self):
+        """``g25/remaining_life``: (1 - D) / rate in years; +inf while no damage has accrued."""
+        return self.accumulator.remaining_life_years
+
+    def save(self):
+        """Save the state now (shutdown)."""
+        self.checkpointer.save(self.accumulator)
+
+
 class FatigueNode(Node):
     """Accumulates fatigue damage from the base stress and writes the MCAP log."""
 
@@ -102,6 +145,8 @@ class FatigueNode(Node):
         """Why the node does not accumulate (a refused state file), or None."""
         self.fatigue = self._restore()
         self.stats = InputStats()
+        self.last_ns = inputs.last_stamps()
+        """Last accepted base-stress stamp (int ns), as the input rule keeps it."""
         self.pending = []
         """Base-stress samples ``(stamp_s, sigma_x_pa, sigma_z_pa, stamp)`` not yet pushed."""
         self.ignored = 0
@@ -168,9 +213,23 @@ class FatigueNode(Node):
         if self.fatigue is None:
             self.ignored += 1
             return
-        stamp = msg.header.stamp
-        stamp_s = stamp_to_s(stamp)
-        self.pending.append((stamp_s, msg.vector.x, msg.vector.z, stamp))
+        stamp = stamp_ns(msg.header.stamp)
+        row = np.zeros(kernel.ROW)
+        row[0], row[1] = msg.vector.x, msg.vector.z
+        codes, columns = np.zeros(1, np.int64), np.zeros(1, np.int64)
+        inputs.admit(STRESS_KIND, np.array([stamp]), row[None], self.last_ns, NO_JOINTS,
+                     NO_JOINTS, codes, columns)
+        if codes[0]:
+            exc = inputs.refusal(inputs.STRESS, row, codes[0], columns[0], stamp,
+                                 self.last_ns[inputs.STRESS])
+            stats.rejected[exc.reason] += 1
+            stats.window_rejected += 1
+            self.get_logger().warning(f'refused a base-stress sample ({exc.reason}): {exc}',
+                                      throttle_duration_sec=self.p['reject_log_period_s'])
+            return
+        stats.last_stamp = msg.header.stamp
+        stamp_s = stamp * 1e-9
+        self.pending.append((stamp_s, row[0], row[1]))
         if (len(self.pending) >= BATCH_SAMPLES
                 or self.fatigue.checkpointer.due(self.fatigue.accumulator, stamp_s)):
             self.accumulate()
@@ -180,23 +239,7 @@ class FatigueNode(Node):
         if self.fatigue is None or not self.pending:
             return
         pending, self.pending = self.pending, []
-        stamps, sigma_x, sigma_z, _ = zip(*pending)
-        try:
-            self.checkpoints += self.fatigue.base_stress(stamps, sigma_x, sigma_z)
-        except Rejected:
-            for stamp_s, x, z, stamp in pending:
-                try:
-                    self.checkpoints += self.fatigue.base_stress(stamp_s, x, z)
-                except Rejected as exc:
-                    self.stats.rejected[exc.reason] += 1
-                    self.stats.window_rejected += 1
-                    self.get_logger().warning(
-                        f'refused a base-stress sample ({exc.reason}): {exc}',
-                        throttle_duration_sec=self.p['reject_log_period_s'])
-                else:
-                    self.stats.last_stamp = stamp
-        else:
-            self.stats.last_stamp = pending[-1][3]
+        self.checkpoints += self.fatigue.base_stress(*zip(*pending))
 
     def publish_life(self):
         if self.fatigue is None:

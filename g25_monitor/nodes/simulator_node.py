@@ -2,8 +2,9 @@
 
 Subscribes ``deck/imu``, ``gangway/joint_commands`` and ``wind``; for every deck sample (or at
 ``output_rate_hz``) publishes ``g25/tip_deflection`` and ``g25/base_stress`` stamped with the
-sample's stamp. What happens to each message is :class:`g25_monitor.pipeline.SimulatorPipeline`,
-the same code the offline replay runs; this node only converts messages and reports.
+sample's stamp. What happens to each message is the stream rule,
+:class:`g25_dynamics.stream.GangwayStream`, the code the offline replay runs; this node only
+turns messages into input rows, publishes and reports.
 """
 import dataclasses
 import math
@@ -18,11 +19,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
-from g25_dynamics.simulator import SimulatorConfig, joint_ranges
+from g25_dynamics import inputs, kernel
+from g25_dynamics.inputs import joint_ranges
+from g25_dynamics.simulator import SimulatorConfig, response
+from g25_dynamics.stream import GangwayStream
+from g25_dynamics.transitions import prepare_transitions
 from g25_io import contract
 from g25_io.params_file import load_params
-from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin
-from g25_monitor.pipeline import Rejected, SimulatorPipeline
+from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin, stamp_ns
 
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
 """Edges of the deck callback time histogram since start (ms): 1 us to 10 s, 4 % per bin."""
@@ -51,6 +55,8 @@ PARAMETERS = {
                    (-60.0, 60.0)),
     'wind_z_m_s': (0.0, 'constant wind in deck z (m/s) until a wind message arrives',
                    (-60.0, 60.0)),
+    'max_gap_s': (5.0, 'a longer interval between deck samples (stamp time, s) ends a record: '
+                  'the dynamics restart from rest at the pose commanded', (0.01, 3600.0)),
     'output_rate_hz': (0.0, 'rate of tip deflection and base stress in stamp time (Hz); 0: one '
                        'output per deck sample', (0.0, 1000.0)),
     'time_step_s': (FROM_CONFIG, 'internal Newmark time step (s)', (1e-4, 0.02)),
@@ -102,6 +108,30 @@ def declared_table(params):
             if name != 'params_file'}
 
 
+def _vector(v):
+    return (v.x, v.y, v.z)
+
+
+def imu_row(msg):
+    """The deck row of a ``sensor_msgs/Imu``; a field whose covariance starts with -1 is
+    absent (the message's own convention)."""
+    q = msg.orientation
+    return inputs.deck_row(
+        _vector(msg.linear_acceleration),
+        None if msg.angular_velocity_covariance[0] == -1 else _vector(msg.angular_velocity),
+        None if msg.orientation_covariance[0] == -1 else (q.x, q.y, q.z, q.w))
+
+
+def joint_row(msg):
+    """The joint row of a ``sensor_msgs/JointState`` (raises the Refusal of a malformed one)."""
+    return inputs.joint_row(msg.name, msg.position, msg.velocity, msg.effort)
+
+
+def wind_row(msg):
+    """The wind row of a ``geometry_msgs/Vector3Stamped``."""
+    return inputs.wind_row(_vector(msg.vector))
+
+
 class SimulatorNode(Node):
     """Feeds the contract's inputs to the simulator and publishes its outputs."""
 
@@ -113,12 +143,18 @@ class SimulatorNode(Node):
         self.p = p
         config = SimulatorConfig(**{field: p[name] for name, field in CONFIG_FIELDS.items()})
         rate = p['output_rate_hz']
-        self.pipeline = SimulatorPipeline(
+        self.output_period_ns = int(round(1e9 / rate)) if rate > 0 else 0
+        self._last_output_ns = None
+        self.stream = GangwayStream(
             params, config,
             {'luff': p['initial_luff_rad'], 'slew': p['initial_slew_rad'],
              'telescope': p['initial_telescope_m']},
-            output_period_s=1.0 / rate if rate > 0 else 0.0,
-            constant_wind=(p['wind_x_m_s'], p['wind_y_m_s'], p['wind_z_m_s']))
+            constant_wind=(p['wind_x_m_s'], p['wind_y_m_s'], p['wind_z_m_s']),
+            max_gap_s=p['max_gap_s'])
+        # Every telescope-speed transition now, so that no deck callback waits for one.
+        prepare_transitions(params, config)
+        self.response = None
+        """The latest response (every deck sample, published or not)."""
         self.tip_pub = self.create_publisher(Vector3Stamped, contract.TIP_DEFLECTION.name,
                                              qos_profile(contract.TIP_DEFLECTION.qos))
         self.stress_pub = self.create_publisher(Vector3Stamped, contract.BASE_STRESS.name,
@@ -147,14 +183,21 @@ class SimulatorNode(Node):
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def _accept(self, topic, msg, apply):
+    def _push(self, topic, kind, msg, row_of):
+        """Count a message and push it through the stream rule; the push's result, or None
+        if it was refused (counted under its reason)."""
         stats = self.stats[topic]
         stats.received += 1
         stats.window += 1
         stats.last_receipt = self._steady()
+        stamp = stamp_ns(msg.header.stamp)
         try:
-            result = apply(msg)
-        except Rejected as exc:
+            row = row_of(msg)
+            result = self.stream.push([kind], [stamp], [row])
+            if result.codes[0]:
+                raise inputs.refusal(kind, row, result.codes[0], result.columns[0], stamp,
+                                     self.stream.last_ns[kind])
+        except inputs.Refusal as exc:
             stats.rejected[exc.reason] += 1
             stats.window_rejected += 1
             self.get_logger().warning(f'refused a message on {topic} ({exc.reason}): {exc}',
@@ -164,22 +207,27 @@ class SimulatorNode(Node):
         return result
 
     def on_joints(self, msg):
-        self._accept(contract.JOINT_COMMANDS.name, msg, self.pipeline.joint_command)
+        self._push(contract.JOINT_COMMANDS.name, kernel.JOINTS, msg, joint_row)
 
     def on_wind(self, msg):
-        self._accept(contract.WIND.name, msg, self.pipeline.wind)
+        self._push(contract.WIND.name, kernel.WIND, msg, wind_row)
 
     def on_imu(self, msg):
         start = time.perf_counter()
-        response = self._accept(contract.DECK_IMU.name, msg, self.pipeline.deck_imu)
-        if response is not None:
-            tip, stress = self._tip, self._stress
-            tip.header.stamp = stress.header.stamp = msg.header.stamp
-            tip.vector.x, tip.vector.z = response.tip_deflection_x_m, response.tip_deflection_z_m
-            stress.vector.x, stress.vector.z = response.base_stress_x_pa, response.base_stress_z_pa
-            self.tip_pub.publish(tip)
-            self.stress_pub.publish(stress)
-            self.outputs += 1
+        result = self._push(contract.DECK_IMU.name, kernel.DECK, msg, imu_row)
+        if result is not None and result.stamp_ns.size:
+            stamp, row = int(result.stamp_ns[-1]), result.outputs[-1]
+            self.response = response(stamp * 1e-9, row)
+            if (self._last_output_ns is None
+                    or stamp - self._last_output_ns >= self.output_period_ns):
+                self._last_output_ns = stamp
+                tip, stress = self._tip, self._stress
+                tip.header.stamp = stress.header.stamp = msg.header.stamp
+                tip.vector.x, tip.vector.z = row[0], row[1]
+                stress.vector.x, stress.vector.z = row[3], row[6]
+                self.tip_pub.publish(tip)
+                self.stress_pub.publish(stress)
+                self.outputs += 1
         self.callback_times.append(time.perf_counter() - start)
 
     def publish_diagnostics(self):
@@ -208,15 +256,16 @@ class SimulatorNode(Node):
         # here has its best-effort samples dropped.
         values += [(f'{topic} publishers matched', str(sub.get_publisher_count()))
                    for topic, sub in self.inputs.items()]
-        sim = self.pipeline.simulator
+        sim = self.stream.simulator
         values.append(('outputs published', str(self.outputs)))
-        if sim is not None:
+        values.append(('model records', str(self.stream.records)))
+        if self.stream.started:
             values.append(('model time_s', f'{sim.time_s:.9f}'))
             for name, value in sim.joint_positions.items():
                 values.append((f'model joint {name}', f'{value:.6g}'))
-        for name, value in self.pipeline.joint_targets.items():
+        for name, value in sim.joint_targets.items():
             values.append((f'model joint {name} held', f'{value:.6g}'))
-        r = self.pipeline.response
+        r = self.response
         if r is not None:
             values += [('tip_deflection_x_m', f'{r.tip_deflection_x_m:.6g}'),
                        ('tip_deflection_z_m', f'{r.tip_deflection_z_m:.6g}'),

@@ -1,0 +1,151 @@
+"""The Newmark transitions of the reduced gangway, per configuration, shared between simulators.
+
+Each plane's modal system (:class:`PlaneSystem`) has one Newmark-beta transition z <- A z + B s
+(thesis App. B.4; :class:`g25_dynamics.newmark.Newmark`) per configuration: grid length,
+telescope speed level and wind damping level. A transition is factorized once, on first use
+or ahead of time by :func:`prepare_transitions`, and filed in a slot that every
+:class:`~g25_dynamics.simulator.Simulator` of the same parameters and configuration reads.
+"""
+import functools
+import math
+
+import numpy as np
+
+from g25_dynamics import kernel, reduction
+from g25_dynamics.newmark import Newmark
+
+
+@functools.lru_cache(maxsize=8)
+def length_grid(params, spacing, n_vertical, n_horizontal):
+    """Cached :func:`reduction.build_length_grid` (parameters are immutable)."""
+    return reduction.build_length_grid(params, spacing, n_vertical, n_horizontal)
+
+
+@functools.lru_cache(maxsize=8)
+def grid_tables(params, spacing, n_vertical, n_horizontal):
+    """Per-plane tables of :func:`length_grid` as stacked arrays for the compiled loop."""
+    grid = length_grid(params, spacing, n_vertical, n_horizontal)
+    def stack(planes, up, down):
+        empty = np.zeros((0,) + planes[0].outputs.shape[1:] * 2)
+        nodes = max(p.node_velocity.shape[0] for p in planes)
+        velocity = np.zeros((len(planes), nodes, planes[0].omega.size))
+        wind = np.zeros((len(planes), planes[0].omega.size, nodes))
+        for i, p in enumerate(planes):
+            velocity[i, :p.node_velocity.shape[0]] = p.node_velocity
+            wind[i, :, :p.node_wind.shape[1]] = p.node_wind
+        return (np.stack([p.outputs for p in planes]), np.stack([p.residual for p in planes]),
+                np.stack(up) if up else empty, np.stack(down) if down else empty,
+                np.stack([p.static_outputs[:, 0] for p in planes]), velocity, wind)
+    return (stack(grid.vertical, grid.vertical_up, grid.vertical_down),
+            stack(grid.horizontal, grid.horizontal_up, grid.horizontal_down))
+
+
+class PlaneSystem:
+    """Modal system of one plane: its matrices per configuration and the transition slots.
+
+    Kinematic drive: q̈ + (η Ω² + U G + c_a D) q̇ + (Ω² + U² H) q = Φᵀ f s. Torque drive: the
+    rigid rotation is one more coordinate, coupled to the modes through the rotation load
+    (App. B.2, eq. B.3, 4.30, 4.33); the drive torque acts on it.
+    """
+
+    def __init__(self, planes, config, eta, base_inertia, sign, torque_driven, speed_levels,
+                 wind_levels, modal_forces=False):
+        self.planes, self.config = planes, config
+        self.eta, self.base_inertia, self.sign = eta, base_inertia, sign
+        self.torque_driven, self.modal_forces = torque_driven, modal_forces
+        n = planes[0].omega.size + (1 if torque_driven else 0)
+        k = planes[0].modal_loads.shape[1] + (1 if torque_driven else 0) + \
+            (planes[0].omega.size if modal_forces else 0)
+        self.size = n
+        self.slot = np.full((len(planes), speed_levels, wind_levels), -1, dtype=np.int64)
+        self.A = np.zeros((16, 3 * n, 3 * n))
+        self.B = np.zeros((16, 3 * n, k))
+        self.count = 0
+
+    def matrices(self, index, speed, aero):
+        """Modal M, C, K and load map at grid ``index``, telescope speed, wind damping."""
+        r = self.planes[index]
+        n = r.omega.size
+        C = np.diag(self.eta * r.omega**2) + speed * r.transport_damping + aero * r.aero_damping
+        K = np.diag(r.omega**2) + speed**2 * r.transport_stiffness
+        if not self.torque_driven:
+            return np.eye(n), C, K, r.modal_loads
+        M = np.eye(n + 1)
+        M[0, 0] = self.base_inertia + r.rotation_inertia
+        M[0, 1:] = M[1:, 0] = -self.sign * r.modal_loads[:, 1]
+        C_aug, K_aug = np.zeros((n + 1, n + 1)), np.zeros((n + 1, n + 1))
+        C_aug[1:, 1:], K_aug[1:, 1:] = C, K
+        load_map = np.zeros((n + 1, r.modal_loads.shape[1] + 1))
+        load_map[1:, :-1] = r.modal_loads
+        load_map[0, -1] = 1.0  # the drive torque acts on the rigid rotation
+        return M, C_aug, K_aug, load_map
+
+    def add_transition(self, index, speed_level, wind_level, aero_per_level):
+        """Factorize the configuration once and file its transition in a new slot."""
+        cfg = self.config
+        M, C, K, load_map = self.matrices(index, speed_level * cfg.speed_resolution_m_s,
+                                          wind_level * aero_per_level)
+        if self.modal_forces:  # modal forces on the elastic coordinates, after the loads
+            elastic = np.zeros((self.size, self.planes[index].omega.size))
+            elastic[self.size - elastic.shape[1]:] = np.eye(elastic.shape[1])
+            load_map = np.hstack([load_map, elastic])
+        A, B = Newmark(M, C, K, cfg.time_step_s, cfg.beta, cfg.gamma).transition()
+        if self.count == self.A.shape[0]:  # grow by doubling: amortized O(1) per slot
+            self.A = np.concatenate([self.A, np.zeros_like(self.A)])
+            self.B = np.concatenate([self.B, np.zeros_like(self.B)])
+        self.A[self.count], self.B[self.count] = A, B @ load_map
+        speed_mid = (self.slot.shape[1] - 1) // 2
+        self.slot[index, speed_level + speed_mid, wind_level] = self.count
+        self.count += 1
+
+    def static_state(self, index, loads, angle):
+        """State [x, ẋ, ẍ] of static equilibrium under ``loads`` (rigid angle ``angle``)."""
+        M, C, K, load_map = self.matrices(index, 0.0, 0.0)
+        x = np.zeros(self.size)
+        elastic = slice(1, None) if self.torque_driven else slice(None)
+        x[elastic] = np.linalg.solve(K[elastic, elastic], (load_map @ loads)[elastic])
+        if self.torque_driven:
+            x[0] = angle
+        return np.concatenate([x, np.zeros(2 * self.size)])
+
+
+@functools.lru_cache(maxsize=8)
+def plane_systems(params, config):
+    """The two plane systems of a configuration, shared by its Simulators.
+
+    They hold only transitions filed on first use, never a state, so every Simulator of the
+    same parameters and configuration can reuse the factorizations of the others.
+    """
+    grid = length_grid(params, config.length_spacing_m, config.vertical_modes,
+                       config.horizontal_modes)
+    b = params.base
+    eta = params.damping.kelvin_voigt_eta_s
+    wind_levels = int(round(config.max_wind_m_s / config.wind_resolution_m_s)) + 1
+    speed_levels = 2 * int(math.ceil(params.extension.telescope_speed_m_s
+                                     / config.speed_resolution_m_s)) + 1
+    return (PlaneSystem(grid.vertical, config, eta, b.luff_inertia_kg_m2, -1.0,
+                         config.luff_drive == 'torque', speed_levels, 1),
+            PlaneSystem(grid.horizontal, config, eta, b.slew_inertia_kg_m2, 1.0,
+                         config.slew_drive == 'torque', speed_levels, wind_levels,
+                         config.wind_drag == 'quadratic'))
+
+
+def prepare_transitions(params, config):
+    """Factorize every telescope-speed configuration of every grid length, in calm air.
+
+    A live node calls this at start so that no deck-sample callback waits for a first-use
+    factorization while the telescope ramps up or down; wind speeds are still met on use.
+    """
+    vertical, horizontal = plane_systems(params, config)
+    mid = (vertical.slot.shape[1] - 1) // 2
+    for plane in (vertical, horizontal):
+        for index in range(len(plane.planes)):
+            for level in range(-mid, mid + 1):
+                if plane.slot[index, level + mid, 0] < 0:
+                    plane.add_transition(index, level, 0, 0.0)  # wind level 0: no damping
+
+
+def plane_tables(system, grid_tables, inertia):
+    """The :class:`g25_dynamics.kernel.PlaneTables` of a plane: its grid tables, the drive
+    inertia per grid point (kg m^2) and the transitions filed so far."""
+    return kernel.PlaneTables(*grid_tables, inertia, system.slot, system.A, system.B)
