@@ -48,6 +48,7 @@ def test_free_decay_time_series_gives_back_the_damping_it_was_built_with(capsys,
                                                         rel=0.02)
 
 
+@pytest.mark.slow
 def test_operational_cycle_is_thesis_chapter_5(capsys):
     result = simulate(capsys, 'operational-cycle')
     assert list(result)[:5] == KEYS

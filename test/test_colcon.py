@@ -7,9 +7,12 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_colcon_build_installs_the_executables(tmp_path):
     source = tmp_path / 'src' / 'g25_monitor'
     shutil.copytree(REPO, source, ignore=shutil.ignore_patterns('.git', 'bags', '__pycache__',

@@ -107,6 +107,7 @@ def reference_run():
     return after
 
 
+@pytest.mark.slow
 def test_sigkill_at_random_moments_loses_at_most_the_last_checkpoint_interval(tmp_path):
     """20 SIGKILLs; each restart loads a valid state equal to the uninterrupted run's after
     the same samples, at most one checkpoint interval behind the last sample the worker

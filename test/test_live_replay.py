@@ -16,6 +16,8 @@ from g25_io.params_file import load_params
 from g25_monitor.cli import main
 from ros_streams import Harness, start_monitor, stop, wait_until
 
+pytestmark = pytest.mark.ros
+
 REPO = Path(__file__).resolve().parents[1]
 SPEC = seatrial.TrialSpec(duration_s=121.0, seed=31)
 PLAY_S = 45.0

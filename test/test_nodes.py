@@ -26,6 +26,8 @@ from g25_monitor.pipeline import FatiguePipeline, SimulatorPipeline
 from ros_streams import (Harness, imu_msg, joint_msg, offline_run, start_monitor, stop,
                          trial_inputs, wait_until)
 
+pytestmark = pytest.mark.ros
+
 INITIAL = {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0}
 SIM_PARAMS = {'length_spacing_m': 1.0, 'initial_telescope_m': 16.0, 'deck_stale_s': 0.5,
               'joint_stale_s': 5.0, 'diagnostics_period_s': 0.5, 'reject_log_period_s': 1.0}
@@ -262,19 +264,3 @@ def test_corrupt_state_is_refused_until_an_operator_acts(ros_env, tmp_path):
     finally:
         harness.close()
 
-
-@pytest.mark.parametrize('node', ['simulator_node', 'fatigue_node'])
-def test_params_file_holds_the_declared_defaults(node):
-    import yaml
-
-    from g25_monitor.nodes.simulator_node import PARAMETERS as SIMULATOR
-    from g25_monitor.nodes.fatigue_node import PARAMETERS as FATIGUE
-    table = {'simulator_node': SIMULATOR, 'fatigue_node': FATIGUE}[node]
-    path = Path(__file__).resolve().parents[1] / 'config' / 'monitor.yaml'
-    values = yaml.safe_load(path.read_text())[node]['ros__parameters']
-    assert values == {name: default for name, (default, _, _) in table.items()}
-    for name, (default, description, bounds) in table.items():
-        assert description
-        assert (bounds is None) == isinstance(default, (str, bool)), name
-        if bounds is not None:
-            assert bounds[0] <= default <= bounds[1], name

@@ -98,6 +98,7 @@ def test_imu_kinematics_match_finite_differences():
     np.testing.assert_allclose(accel[5:-5], f[5:-5], atol=2e-4)
 
 
+@pytest.mark.slow
 def test_compensated_motion_is_small_with_occasional_pulses():
     t = np.arange(0.0, 1800.0, 0.005)
     rng = np.random.default_rng(2)
