@@ -185,7 +185,7 @@ def run_scenario(params, case, config=SimulatorConfig()):
     due by then, drive torques, wind, then the deck sample, then ``advance``.
     """
     config = replace(config, **case.config)
-    sim = Simulator(params, config, 0.0, case.initial_joints, case.initial_tip_force_n)
+    sim = Simulator(params, config, case.initial_joints, case.initial_tip_force_n)
     times = case.times()
     g = params.loads.gravity_m_s2
     heave = np.zeros_like(times) if case.deck_heave is None else case.deck_heave(times)

@@ -18,10 +18,9 @@ import numpy as np
 from g25_dynamics import kernel
 from g25_dynamics.joints import JOINT_NAMES
 
-REASONS = ('not_finite', 'out_of_range', 'unknown_joint', 'malformed', 'stamp_backwards',
-           'stamp_future')
+REASONS = ('not_finite', 'out_of_range', 'unknown_joint', 'malformed', 'stamp_backwards')
 """Why an input was refused; each has its own counter in ``/diagnostics``."""
-NOT_FINITE, OUT_OF_RANGE, UNKNOWN_JOINT, MALFORMED, STAMP_BACKWARDS, STAMP_FUTURE = range(1, 7)
+NOT_FINITE, OUT_OF_RANGE, UNKNOWN_JOINT, MALFORMED, STAMP_BACKWARDS = range(1, 6)
 
 STRESS = 4
 """Kind of a base-stress row (``g25/base_stress``: σ_x, σ_z in Pa), beside the kernel's kinds."""
@@ -172,8 +171,9 @@ def refusal(kind, row, code, column, stamp_ns=None, last_ns=None):
     """The :class:`Refusal` of a row that :func:`value_refusal` or :func:`admit` refused."""
     name, reason = INPUT_NAMES[kind], REASONS[code - 1]
     if code == STAMP_BACKWARDS:
+        last = '' if last_ns is None else f' ({last_ns} ns)'
         return Refusal(reason, f'{name}: stamp {stamp_ns} ns is not after the last accepted '
-                               f'one ({last_ns} ns)')
+                               f'one{last}')
     field = COLUMN_NAMES[kind][column]
     if code == NOT_FINITE:
         return Refusal(reason, f'{name}: {field} is not finite ({row[column]!r})')

@@ -190,7 +190,8 @@ def _apply_joints(state, row, options):
 
 @numba.njit(cache=True)
 def respond(state, options, vertical, horizontal, loads_v, loads_h):
-    """The latest response into ``state.last``: both planes, dead weight added when on."""
+    """The response at the time reached into ``state.last``: both planes, dead weight added
+    when on."""
     z_v, z_h, drives = state.z_vertical, state.z_horizontal, state.drives
     g = state.grid_index[0]
     v = _plane_outputs(z_v, z_v.size // 3, options.luff_torque_driven, -1.0,
@@ -260,7 +261,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
         if kind == DECK and not (resumed and i == start):
             _apply_deck(state, rows[i], stamps[i], options)
         target = int(math.floor(stamps[i] / dt + 1e-9))
-        moved_any = False
+        stepped = False
         while steps[0] < target:
             # Drives (kinematic ones: a torque-driven angle is a state of its plane).
             moved = drives[:3].copy()
@@ -330,8 +331,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 drives[POSITION, 1] = drives[TARGET, 1] = z_h[0]
                 drives[VELOCITY, 1], drives[ACCELERATION, 1] = z_h[n_h_all], z_h[2 * n_h_all]
             steps[0] += 1
-            moved_any = True
-        if moved_any:
+            stepped = True
+        if stepped:
             respond(state, options, vertical, horizontal, loads_v, loads_h)
         outputs[i] = state.last
         resumed = False

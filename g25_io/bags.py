@@ -36,10 +36,11 @@ FRAME_ID = 'deck'
 
 @dataclass
 class ImuSeries:
-    """``deck/imu`` samples: header stamp (ns, int64, increasing), log time (ns, int64,
-    non-decreasing), (n,3) linear acceleration (m/s^2, gravity included), (n,3) angular
-    velocity (rad/s), (n,4) orientation x, y, z, w. An orientation marked absent (covariance
-    -1) is zeros; an absent angular velocity is the last one given (zeros before any).
+    """``deck/imu`` messages as recorded, in log-time (arrival) order: header stamp (ns,
+    int64), log time (ns, int64), (n,3) linear acceleration (m/s^2, gravity included), (n,3)
+    angular velocity (rad/s), (n,4) orientation x, y, z, w, and whether the angular velocity
+    is given. A field marked absent (its covariance starts with -1) is zeros. Nothing is
+    checked or dropped here: the stream rule (``g25_dynamics.stream``) does that, as live.
     """
 
     stamp_ns: np.ndarray
@@ -47,14 +48,17 @@ class ImuSeries:
     linear_acceleration: np.ndarray
     angular_velocity: np.ndarray
     orientation: np.ndarray
+    angular_velocity_given: np.ndarray
 
 
 @dataclass
 class JointSeries:
-    """``gangway/joint_commands`` samples: header stamp (ns, int64, increasing), log time (ns,
-    int64, non-decreasing) and (n,3) position, velocity, effort with columns in
-    `JOINT_NAMES` order (luff rad, slew rad, telescope m; velocity per s; effort N*m, N*m,
-    N), NaN where a message does not carry it.
+    """``gangway/joint_commands`` messages as recorded, in log-time order: header stamp (ns,
+    int64), log time (ns, int64), (n,3) position, velocity, effort with columns in joint
+    order (luff rad, slew rad, telescope m; velocity per s; effort N*m, N*m, N), NaN where a
+    message does not carry it, ``given`` (n,9) where it does (position, velocity, effort),
+    and ``refusal`` (n,): the reason code of a command refused for its names or counts (see
+    :func:`g25_io.cdr.decode_joint_states`), else 0.
     """
 
     stamp_ns: np.ndarray
@@ -62,12 +66,14 @@ class JointSeries:
     position: np.ndarray
     velocity: np.ndarray
     effort: np.ndarray
+    given: np.ndarray
+    refusal: np.ndarray
 
 
 @dataclass
 class WindSeries:
-    """``wind`` samples: header stamp (ns, int64, increasing), log time (ns, int64,
-    non-decreasing), (n,3) velocity in deck (m/s)."""
+    """``wind`` messages as recorded, in log-time order: header stamp (ns, int64), log time
+    (ns, int64), (n,3) velocity in deck (m/s)."""
 
     stamp_ns: np.ndarray
     log_time_ns: np.ndarray
@@ -82,7 +88,7 @@ class BagData:
     ----------
     paths : the bags read, in the order their series were concatenated.
     imu, joints, wind : the series, or None when the bag has no usable sample of the topic.
-    messages : messages read per input topic (relative name), before dropping bad samples.
+    messages : messages read per input topic (relative name).
     warnings : one line per problem, naming the file, topic, field and message index.
     """
 
@@ -244,105 +250,47 @@ def _first(mask):
     return int(np.flatnonzero(mask)[0])
 
 
-def _keep_finite(where, fields, keep, warnings):
-    """Clear ``keep`` where any of the named (n,k) arrays has a non-finite value; warn."""
-    for name, values in fields.items():
-        bad = keep & ~np.isfinite(values).all(axis=1)
-        if bad.any():
-            warnings.append(f'{where}: field {name}: {bad.sum()} non-finite samples dropped '
-                            f'(first at message {_first(bad)})')
-            keep &= ~bad
-
-
-def _keep_increasing(where, stamp, keep, warnings):
-    """Clear ``keep`` where a kept stamp is not later than every kept stamp before it."""
-    kept = np.flatnonzero(keep)
-    s = stamp[kept]
-    previous = np.maximum.accumulate(np.concatenate([[np.iinfo(np.int64).min], s[:-1]]))
-    back = kept[s <= previous]
-    if back.size:
-        warnings.append(f'{where}: field header.stamp: {back.size} samples not later than an '
-                        f'earlier one dropped (first at message {back[0]})')
-        keep[back] = False
-
-
-def _check_frame(where, frames, warnings):
+def _decoded(where, raws, doubles, warnings):
+    """Decode fixed-layout messages; warn of (and leave out) those of a wrong layout."""
+    stamp, values, frames, keep = decode_stamped(raws, doubles)
+    if not keep.all():
+        warnings.append(f'{where}: {np.sum(~keep)} messages of a wrong layout dropped '
+                        f'(first at message {_first(~keep)})')
     other = sorted(frames - {FRAME_ID})
     if other:
         warnings.append(f'{where}: field header.frame_id: {other} instead of {FRAME_ID!r}; '
                         'samples used as if in deck')
+    return stamp, values, keep
 
 
 def _imu(where, raws, log_time, warnings):
-    stamp, values, frames, keep = decode_stamped(raws, IMU_DOUBLES)
-    if not keep.all():
-        warnings.append(f'{where}: {np.sum(~keep)} messages of a wrong layout dropped '
-                        f'(first at message {_first(~keep)})')
-    fields = {'orientation': values[:, 0:4], 'angular_velocity': values[:, 13:16],
-              'linear_acceleration': values[:, 25:28]}
-    _keep_finite(where, fields, keep, warnings)
-    _keep_increasing(where, stamp, keep, warnings)
-    _check_frame(where, frames, warnings)
-    orientation, omega = fields['orientation'][keep], fields['angular_velocity'][keep]
-    # A covariance starting with -1 marks the field absent (sensor_msgs/Imu): no orientation
-    # is all zeros; no angular velocity holds the last one given, as the simulator node does.
-    orientation[values[keep, 4] == -1] = 0.0
-    given = values[keep, 16] != -1
-    last_given = np.maximum.accumulate(np.where(given, np.arange(given.size), -1))
-    omega = np.where((last_given >= 0)[:, None], omega[np.maximum(last_given, 0)], 0.0)
-    return ImuSeries(stamp[keep], log_time[keep], fields['linear_acceleration'][keep], omega,
-                     orientation)
+    stamp, values, keep = _decoded(where, raws, IMU_DOUBLES, warnings)
+    values = values[keep]
+    orientation = values[:, 0:4].copy()
+    orientation[values[:, 4] == -1] = 0.0  # a covariance starting with -1: absent
+    return ImuSeries(stamp[keep], log_time[keep], values[:, 25:28], values[:, 13:16],
+                     orientation, values[:, 16] != -1)
 
 
 def _wind(where, raws, log_time, warnings):
-    stamp, values, frames, keep = decode_stamped(raws, VECTOR3_DOUBLES)
-    if not keep.all():
-        warnings.append(f'{where}: {np.sum(~keep)} messages of a wrong layout dropped '
-                        f'(first at message {_first(~keep)})')
-    _keep_finite(where, {'vector': values}, keep, warnings)
-    _keep_increasing(where, stamp, keep, warnings)
-    _check_frame(where, frames, warnings)
+    stamp, values, keep = _decoded(where, raws, VECTOR3_DOUBLES, warnings)
     return WindSeries(stamp[keep], log_time[keep], values[keep])
 
 
 def _joints(where, raws, log_time, warnings):
-    stamp, values, given, unknown, malformed = decode_joint_states(raws)
-    keep = np.ones(len(raws), dtype=bool)
-    # A command the simulator node would refuse whole is left out whole, so that replay and
-    # the node see the same commands.
-    if unknown:
-        rows = sorted(set().union(*unknown.values()))
-        warnings.append(f'{where}: field name: {len(rows)} messages naming unknown joints '
-                        f'{sorted(unknown)} refused (first at message {rows[0]})')
-        keep[rows] = False
-    if malformed:
-        warnings.append(f'{where}: {len(malformed)} messages whose position/velocity/effort '
-                        f'do not match name dropped (first at message {malformed[0]})')
-        keep[malformed] = False
-    for name, v, g in zip(('position', 'velocity', 'effort'), values, given):
-        bad = keep & (g & ~np.isfinite(v)).any(axis=1)
-        if bad.any():
-            warnings.append(f'{where}: field {name}: {bad.sum()} messages with a non-finite '
-                            f'value refused (first at message {_first(bad)})')
-            keep &= ~bad
-    absent = keep & np.isnan(values[0]).all(axis=1)
-    if absent.any():
-        warnings.append(f'{where}: field position: {absent.sum()} messages without a position '
-                        f'of {JOINT_NAMES} dropped (first at message {_first(absent)})')
-        keep &= ~absent
-    _keep_increasing(where, stamp, keep, warnings)
-    return JointSeries(stamp[keep], log_time[keep], values[0][keep], values[1][keep],
-                       values[2][keep])
+    stamp, values, given, refusal = decode_joint_states(raws)
+    return JointSeries(stamp, log_time, values[0], values[1], values[2],
+                       np.concatenate(given, axis=1), refusal)
 
 # ================================================================ end of the checks
 
 
 # ---------------------------------------------------------------- reading
 
-_INPUTS = {topic.name: (topic.type, attr, check) for topic, attr, check in (
+_INPUTS = {topic.name: (topic.type, attr, decode) for topic, attr, decode in (
     (contract.DECK_IMU, 'imu', _imu), (contract.JOINT_COMMANDS, 'joints', _joints),
     (contract.WIND, 'wind', _wind))}
-"""Input topic (relative name): its message type, the `BagData` attribute and its check."""
+"""Input topic (relative name): its message type, the `BagData` attribute and its decoder."""
 
 
 def _relative(topic):
@@ -364,7 +312,7 @@ def read_bag(path):
     """
     raw = _load_raw(path)
     data = BagData(paths=[str(path)], warnings=list(raw.warnings))
-    for topic, (msgtype, attr, check) in _INPUTS.items():
+    for topic, (msgtype, attr, decode) in _INPUTS.items():
         recorded = [t for t in raw.msgtypes if _relative(t) == topic]
         raws, times = [], [np.zeros(0, dtype=np.int64)]
         for t in recorded:
@@ -382,7 +330,7 @@ def read_bag(path):
         if not np.all(times[1:] >= times[:-1]):  # recorded out of log-time order
             order = np.argsort(times, kind='stable')
             raws, times = [raws[i] for i in order], times[order]
-        series = check(f'{path}: topic {topic}', raws, times, data.warnings)
+        series = decode(f'{path}: topic {topic}', raws, times, data.warnings)
         if series.stamp_ns.size:
             setattr(data, attr, series)
     if data.imu is None and data.joints is None and data.wind is None:
@@ -393,49 +341,41 @@ def read_bag(path):
 
 
 def read_bags(paths):
-    """Read several bags as one record: `read_bag` each, concatenated in time order.
+    """Read several bags as one stream: `read_bag` each, in arrival order.
 
-    Bags are ordered by their first stamp; samples of a later bag that are not later than
-    the earlier bags' last stamp are dropped with a warning, as within a bag. A bag with
-    nothing usable (not a bag, no usable sample) is skipped with a warning when another one
-    is usable.
+    Bags are ordered by their first log time (then first stamp): the order a recorder wrote
+    them in, which the stream rule then applies as one arrival sequence. A bag with nothing
+    usable (not a bag, no usable sample) is skipped with a warning when another one is.
 
     Returns
     -------
-    BagData over all bags; ``paths`` in the order used, ``messages`` summed.
+    (merged, parts): ``merged`` a `BagData` of the paths used in order, the message counts
+    summed and every warning, without series; ``parts`` the `BagData` of each bag used.
 
     Raises
     ------
     ValueError
         Of the first bag, when no bag is usable.
     """
-    bags, skipped = [], []
+    parts, skipped = [], []
     for path in paths:
         try:
-            bags.append(read_bag(path))
+            parts.append(read_bag(path))
         except ValueError as exc:
             skipped.append(exc)
-    if not bags:
+    if not parts:
         raise skipped[0]
-    bags.sort(key=_first_stamp)
-    merged = BagData(paths=[p for b in bags for p in b.paths],
+    parts.sort(key=_first_arrival)
+    merged = BagData(paths=[p for b in parts for p in b.paths],
                      warnings=[f'{exc}; skipped' for exc in skipped]
-                     + [w for b in bags for w in b.warnings])
-    for topic, (_, attr, _) in _INPUTS.items():
-        merged.messages[topic] = sum(b.messages.get(topic, 0) for b in bags)
-        parts = [getattr(b, attr) for b in bags if getattr(b, attr) is not None]
-        if not parts:
-            continue
-        series = type(parts[0])(*(np.concatenate([getattr(p, f) for p in parts])
-                                  for f in parts[0].__dataclass_fields__))
-        keep = np.ones(series.stamp_ns.size, dtype=bool)
-        _keep_increasing(f'topic {topic} across bags', series.stamp_ns, keep, merged.warnings)
-        setattr(merged, attr, type(series)(*(getattr(series, f)[keep]
-                                             for f in series.__dataclass_fields__)))
-    return merged
+                     + [w for b in parts for w in b.warnings])
+    for topic in _INPUTS:
+        merged.messages[topic] = sum(b.messages.get(topic, 0) for b in parts)
+    return merged, parts
 
 
-def _first_stamp(bag):
-    """Earliest header stamp (ns) of any series of a `BagData`."""
-    return min(getattr(bag, a).stamp_ns[0] for _, a, _ in _INPUTS.values()
-               if getattr(bag, a) is not None)
+def _first_arrival(bag):
+    """(earliest log time, earliest stamp) (ns) of any series of a `BagData`."""
+    series = [getattr(bag, a) for _, a, _ in _INPUTS.values() if getattr(bag, a) is not None]
+    return (min(int(s.log_time_ns.min()) for s in series),
+            min(int(s.stamp_ns.min()) for s in series))

@@ -10,7 +10,7 @@ import struct
 
 import numpy as np
 
-from g25_dynamics.joints import JOINT_NAMES
+from g25_dynamics import inputs
 
 IMU_DOUBLES = 37
 """float64s of sensor_msgs/Imu after the header: orientation 4 and its covariance 9, angular
@@ -141,7 +141,7 @@ def _joint_layout(raw):
 
 
 def decode_joint_states(raws):
-    """Decode JointState CDR bytes into (n,3) arrays in `JOINT_NAMES` order, vectorised.
+    """Decode JointState CDR bytes into (n,3) arrays in joint order (luff, slew, telescope), vectorised.
 
     Messages are grouped by length; a group whose bytes outside the stamp and the float64
     arrays equal those of its first message (same names, same counts) shares its layout and
@@ -152,16 +152,16 @@ def decode_joint_states(raws):
     -------
     stamp_ns int64 (n,); values float64 (3, n, 3): position, velocity, effort, NaN where a
     message does not carry them; given bool (3, n, 3): where a message carries a value;
-    unknown : {joint name that is not ours: indices of the messages naming it};
-    malformed : indices of messages whose position/velocity/effort lengths do not match
-    their names, or that do not parse.
+    refusal int64 (n,): 0, or the reason code (``g25_dynamics.inputs``) of a command the
+    input rule refuses for its names or counts (:func:`g25_dynamics.inputs.joint_columns`:
+    unknown, repeated or no names; position/velocity/effort lengths that do not match the
+    names) or that does not parse (malformed).
     """
     n = len(raws)
     stamp = np.zeros(n, dtype=np.int64)
     values = np.full((3, n, 3), np.nan)
     given = np.zeros((3, n, 3), dtype=bool)
-    unknown, malformed = {}, []
-    column = {name: i for i, name in enumerate(JOINT_NAMES)}
+    refusal = np.zeros(n, dtype=np.int64)
     lengths = np.fromiter(map(len, raws), dtype=np.int64, count=n)
     for length in np.unique(lengths):
         rows = np.flatnonzero(lengths == length)
@@ -169,7 +169,7 @@ def decode_joint_states(raws):
         while rows.size:
             layout = _joint_layout(block[0].tobytes())
             if layout is None or layout[3] != length:
-                malformed.append(int(rows[0]))
+                refusal[rows[0]] = inputs.MALFORMED
                 rows, block = rows[1:], block[1:]
                 continue
             order, names, fields, _ = layout
@@ -180,23 +180,21 @@ def decode_joint_states(raws):
             same = (block[:, structure] == block[0, structure]).all(axis=1)
             idx, sub = rows[same], block[same]
             rows, block = rows[~same], block[~same]
-            counts = [count for _, count in fields]
-            if counts[0] != len(names) or any(c not in (0, len(names)) for c in counts[1:]):
-                malformed.extend(idx.tolist())
-                continue
             sec = sub[:, 4:8].copy().view(order + 'i4')[:, 0].astype(np.int64)
             nsec = sub[:, 8:12].copy().view(order + 'u4')[:, 0].astype(np.int64)
             stamp[idx] = sec * 1_000_000_000 + nsec
-            for name in names:
-                if name not in column:
-                    unknown.setdefault(name, []).extend(idx.tolist())
+            counts = [count for _, count in fields]
+            try:
+                columns = inputs.joint_columns(names)
+            except inputs.Refusal as exc:
+                refusal[idx] = inputs.REASONS.index(exc.reason) + 1
+                continue
+            if counts[0] != len(names) or any(c not in (0, len(names)) for c in counts[1:]):
+                refusal[idx] = inputs.MALFORMED
+                continue
             for k, (offset, count) in enumerate(fields):
-                if not count:
-                    continue
-                doubles = sub[:, offset:offset + 8 * count].copy().view(order + 'f8')
-                for j, name in enumerate(names):
-                    if name in column:
-                        values[k, idx, column[name]] = doubles[:, j]
-                        given[k, idx, column[name]] = True
-    malformed.sort()
-    return stamp, values, given, unknown, malformed
+                if count:
+                    values[k, idx[:, None], columns] = \
+                        sub[:, offset:offset + 8 * count].copy().view(order + 'f8')
+                    given[k, idx[:, None], columns] = True
+    return stamp, values, given, refusal

@@ -87,18 +87,16 @@ def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index):
     for kind in np.unique(kinds[codes != 0]):
         for code in np.unique(codes[(codes != 0) & (kinds == kind)]):
             mine = np.flatnonzero((kinds == kind) & (codes == code))
+            reason = inputs.REASONS[code - 1]
             for i in mine[:MAX_REFUSAL_LINES]:
-                if code in (inputs.UNKNOWN_JOINT, inputs.MALFORMED):
-                    why = f'{inputs.REASONS[code - 1]} (as decoded)'
-                else:
-                    why = inputs.refusal(kind, rows[i], code, columns[i], stamps_ns[i],
-                                         'an earlier one')
+                why = ('its names or counts' if code in (inputs.UNKNOWN_JOINT, inputs.MALFORMED)
+                       else inputs.refusal(kind, rows[i], code, columns[i], stamps_ns[i]))
                 lines.append(f'{where}: topic {inputs.INPUT_NAMES[kind]}: message {index[i]} '
-                             f'refused: {why}')
+                             f'refused ({reason}): {why}')
             if mine.size > MAX_REFUSAL_LINES:
                 lines.append(f'{where}: topic {inputs.INPUT_NAMES[kind]}: '
-                             f'{mine.size - MAX_REFUSAL_LINES} more messages refused as '
-                             f'{inputs.REASONS[code - 1]}')
+                             f'{mine.size - MAX_REFUSAL_LINES} more messages refused '
+                             f'({reason})')
     return lines
 
 

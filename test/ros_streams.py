@@ -67,19 +67,29 @@ def trial_inputs(start_s, duration_s, seed=0):
     return events
 
 
-def offline_run(pipeline, events):
-    """Feed ``events`` to a :class:`SimulatorPipeline` as the node does: the responses of
-    the deck samples (None where refused or not due) and the refusals per reason."""
+def offline_run(stream, events):
+    """Feed ``events`` to a :class:`~g25_dynamics.stream.GangwayStream` as the simulator node
+    does (its own message converters, one push per message): the responses of the deck
+    samples (None where refused) and the refusals per reason."""
+    from g25_dynamics import inputs, kernel
+    from g25_dynamics.simulator import response
+    from g25_monitor.nodes import simulator_node
+    convert = {contract.JOINT_COMMANDS.name: (kernel.JOINTS, simulator_node.joint_row),
+               contract.WIND.name: (kernel.WIND, simulator_node.wind_row),
+               contract.DECK_IMU.name: (kernel.DECK, simulator_node.imu_row)}
     responses, refused = [], {}
-    handlers = {contract.JOINT_COMMANDS.name: pipeline.joint_command,
-                contract.WIND.name: pipeline.wind, contract.DECK_IMU.name: pipeline.deck_imu}
-    from g25_monitor.pipeline import Rejected
-    for topic, _, msg in events:
+    for topic, stamp, msg in events:
+        kind, row_of = convert[topic]
+        out = None
         try:
-            out = handlers[topic](msg)
-        except Rejected as exc:
-            refused[exc.reason] = refused.get(exc.reason, 0) + 1
-            out = None
+            result = stream.push([kind], [stamp], [row_of(msg)])
+            reason = inputs.REASONS[result.codes[0] - 1] if result.codes[0] else None
+            if result.stamp_ns.size:
+                out = response(result.stamp_ns[-1] * 1e-9, result.outputs[-1])
+        except inputs.Refusal as exc:
+            reason = exc.reason
+        if reason:
+            refused[reason] = refused.get(reason, 0) + 1
         if topic == contract.DECK_IMU.name:
             responses.append(out)
     return responses, refused

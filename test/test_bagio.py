@@ -4,10 +4,12 @@ import shutil
 import numpy as np
 import pytest
 
+from g25_dynamics import inputs, kernel
 from g25_dynamics.joints import JOINT_NAMES
 from g25_io import bags, contract, seatrial
 from g25_io.cdr import IMU_DOUBLES, VECTOR3_DOUBLES, decode_joint_states, decode_stamped
 from g25_io.mcap import TYPESTORE
+from g25_monitor.nodes import simulator_node
 
 TYPES = TYPESTORE.types
 IMU_TYPE, JOINT_TYPE, WIND_TYPE = (t.type for t in contract.INPUTS)
@@ -175,18 +177,9 @@ def test_not_a_bag_raises_naming_the_file(tmp_path):
 
 
 @pytest.mark.parametrize('storage', STORAGES)
-def test_stamps_going_backwards_are_dropped(tmp_path, storage):
-    stamps = _stamps(10)
-    stamps[6] = stamps[2]           # a jump back, then on as before
-    bags.write_bag(tmp_path / 'b', [_imu_topic(stamps, _still(10))], storage)
-    data = bags.read_bag(tmp_path / 'b')
-    assert data.imu.stamp_ns.tolist() == np.delete(stamps, 6).tolist()
-    assert any('topic deck/imu: field header.stamp: 1 samples not later than an earlier one '
-               'dropped (first at message' in w for w in data.warnings)
-
-
-@pytest.mark.parametrize('storage', STORAGES)
-def test_series_carry_the_log_time_in_arrival_order(tmp_path, storage):
+def test_series_hold_every_message_as_recorded_in_arrival_order(tmp_path, storage):
+    """Nothing is checked or dropped when a bag is read: a stamp going back stays (the stream
+    rule refuses it, as live); the log time is kept and gives the order."""
     stamps = _stamps(10)
     stamps[6] = stamps[2]                           # stamped back, but received in order
     log = T0 + 5 * 10**9 + np.arange(10) * 10**6    # received 5 s later, 1 kHz
@@ -197,15 +190,15 @@ def test_series_carry_the_log_time_in_arrival_order(tmp_path, storage):
                    storage)
     data = bags.read_bag(tmp_path / 'b')
     assert data.messages['deck/imu'] == 10
-    np.testing.assert_array_equal(data.imu.log_time_ns, np.delete(log, 6))
-    np.testing.assert_array_equal(data.imu.stamp_ns, np.delete(stamps, 6))
-    assert any('first at message 6' in w for w in data.warnings)
-    merged = bags.read_bags([tmp_path / 'b'])
-    np.testing.assert_array_equal(merged.imu.log_time_ns, np.delete(log, 6))
+    np.testing.assert_array_equal(data.imu.log_time_ns, log)
+    np.testing.assert_array_equal(data.imu.stamp_ns, stamps)
+    merged, (part,) = bags.read_bags([tmp_path / 'b'])
+    np.testing.assert_array_equal(part.imu.log_time_ns, log)
+    assert merged.messages == data.messages and merged.imu is None
 
 
 @pytest.mark.parametrize('storage', STORAGES)
-def test_nan_samples_are_dropped_and_named(tmp_path, storage):
+def test_non_finite_values_are_kept_for_the_stream_rule(tmp_path, storage):
     accels = _still(10)
     accels[4] = (np.nan, 0.0, 9.81)
     joints = _joint_topic(_stamps(4, 20.0), JOINT_NAMES,
@@ -213,13 +206,10 @@ def test_nan_samples_are_dropped_and_named(tmp_path, storage):
                            (np.nan, np.nan, np.nan)])
     bags.write_bag(tmp_path / 'b', [_imu_topic(_stamps(10), accels), joints], storage)
     data = bags.read_bag(tmp_path / 'b')
-    assert data.imu.stamp_ns.size == 9 and np.isfinite(data.imu.linear_acceleration).all()
-    assert any('topic deck/imu: field linear_acceleration: 1 non-finite samples dropped '
-               '(first at message 4)' in w for w in data.warnings)
-    # A command with a non-finite value is refused whole, as the simulator node refuses it.
-    assert data.joints.position.tolist() == [[0.0, 0.0, 16.0], [0.0, 0.2, 16.0]]
-    assert any('gangway/joint_commands: field position: 2 messages with a non-finite value '
-               'refused (first at message 1)' in w for w in data.warnings)
+    assert data.imu.stamp_ns.size == 10 and np.isnan(data.imu.linear_acceleration[4, 0])
+    # A NaN the message carries is given (the rule refuses it), unlike a value not carried.
+    assert data.joints.given[:, :3].all() and not data.joints.given[:, 3:].any()
+    assert np.isnan(data.joints.position[1, 0]) and not data.joints.refusal.any()
 
 
 @pytest.mark.parametrize('storage', STORAGES)
@@ -236,8 +226,7 @@ def test_joint_subsets_any_order_and_unknown_names(tmp_path, storage):
     # Naming a joint that is not ours refuses the command whole, as the node does.
     bags.write_bag(tmp_path / 'c', [_imu_topic(_stamps(10), _still(10)), unknown], storage)
     data = bags.read_bag(tmp_path / 'c')
-    assert data.joints is None
-    assert any("2 messages naming unknown joints ['winch'] refused" in w for w in data.warnings)
+    assert data.joints.refusal.tolist() == [inputs.UNKNOWN_JOINT] * 2
 
 
 def test_truncated_mcap_keeps_intact_chunks(trial_bags, tmp_path):
@@ -280,31 +269,32 @@ def test_iter_raw_and_read_bags_merge_in_time_order(tmp_path):
     assert times == sorted(np.concatenate([early, late]).tolist())
     topics = {topic for topic, _, _, _ in bags.iter_raw([tmp_path / 'a'])}
     assert topics == {IMU_TOPIC}
-    merged = bags.read_bags([tmp_path / 'a', tmp_path / 'b'])
+    merged, parts = bags.read_bags([tmp_path / 'a', tmp_path / 'b'])
     assert merged.paths == [str(tmp_path / 'b'), str(tmp_path / 'a')]
-    assert merged.imu.stamp_ns.tolist() == early.tolist() + late[late > early[-1]].tolist()
+    assert [p.imu.stamp_ns.tolist() for p in parts] == [early.tolist(), late.tolist()]
     assert merged.messages['deck/imu'] == 80
-    assert any('across bags' in w for w in merged.warnings)
 
 
 def _joint_reference(raws):
-    """decode_joint_states by rosbags' deserialize_cdr, message by message."""
-    n, column = len(raws), {name: i for i, name in enumerate(JOINT_NAMES)}
+    """decode_joint_states by rosbags' deserialize_cdr and the node's converter
+    (``simulator_node.joint_row``), message by message."""
+    n = len(raws)
     stamp, values = np.zeros(n, dtype=np.int64), np.full((3, n, 3), np.nan)
-    given, unknown, malformed = np.zeros((3, n, 3), dtype=bool), set(), []
+    given, refusal = np.zeros((3, n, 3), dtype=bool), np.zeros(n, dtype=np.int64)
     for i, raw in enumerate(raws):
         msg = TYPESTORE.deserialize_cdr(raw, JOINT_TYPE)
-        fields, names = (msg.position, msg.velocity, msg.effort), list(msg.name)
-        if len(fields[0]) != len(names) or any(len(f) not in (0, len(names)) for f in fields[1:]):
-            malformed.append(i)
-            continue
         stamp[i] = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-        unknown.update(set(names) - set(column))
-        for k, field_values in enumerate(fields):
-            for j, name in enumerate(names):
-                if name in column and len(field_values):
-                    values[k, i, column[name]], given[k, i, column[name]] = field_values[j], True
-    return stamp, values, given, unknown, malformed
+        try:
+            row = simulator_node.joint_row(msg)
+        except inputs.Refusal as exc:
+            refusal[i] = inputs.REASONS.index(exc.reason) + 1
+            continue
+        bits = int(row[kernel.JOINT_GIVEN])
+        for k in range(3):
+            for j in range(3):
+                if bits & (1 << (3 * k + j)):
+                    values[k, i, j], given[k, i, j] = row[3 * k + j], True
+    return stamp, values, given, refusal
 
 
 def test_numpy_joint_decode_equals_rosbags(trial_bags):
@@ -328,18 +318,19 @@ def test_numpy_joint_decode_equals_rosbags(trial_bags):
                 stamp, names, np.asarray(p, float), np.asarray(v, float), np.asarray(e, float)),
                 JOINT_TYPE, little_endian=little))
     got, want = decode_joint_states(raws), _joint_reference(raws)
-    assert set(got[3]) == want[3] == {'winch', 'luf'} and got[4] == want[4] and len(want[4]) == 4
-    assert got[3]['luf'] == [len(raws) - 4, len(raws) - 3]  # the messages that name it
-    keep = np.setdiff1d(np.arange(len(raws)), want[4])
-    np.testing.assert_array_equal(got[0][keep], want[0][keep])
-    np.testing.assert_array_equal(got[1], want[1])
-    np.testing.assert_array_equal(got[2], want[2])
+    for g, w in zip(got, want):
+        np.testing.assert_array_equal(g, w)
+    # The refused: 'winch' and 'luf' name no joint of ours, two counts do not match the
+    # names, and a command with no names (both byte orders each).
+    assert [inputs.REASONS[c - 1] for c in got[3][-16:] if c] == \
+        ['unknown_joint'] * 2 + ['malformed'] * 4 + ['unknown_joint'] * 2 + ['malformed'] * 2
     assert got[2][0, :-16].all()  # every generated command carries all three positions
 
 
 def test_joint_message_that_does_not_parse_is_malformed():
     raw = TYPESTORE.serialize_cdr(TYPES[JOINT_TYPE](
         _header(T0), ['luff'], np.array([0.1]), np.zeros(0), np.zeros(0)), JOINT_TYPE)
-    stamp, values, given, unknown, malformed = decode_joint_states(
+    stamp, values, given, refusal = decode_joint_states(
         [raw, raw[:-4], b'\x00\x01\x00\x00' + b'\xff' * 20])
-    assert malformed == [1, 2] and values[0, 0, 0] == 0.1 and not given[:, 1:].any()
+    assert refusal.tolist() == [0, inputs.MALFORMED, inputs.MALFORMED]
+    assert values[0, 0, 0] == 0.1 and not given[:, 1:].any()

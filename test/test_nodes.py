@@ -22,7 +22,7 @@ from g25_fatigue.state import load_state
 from g25_io import contract
 from g25_io.mcap import salvage_records
 from g25_io.params_file import load_params
-from g25_monitor.pipeline import FatiguePipeline, SimulatorPipeline
+from g25_dynamics.stream import GangwayStream
 from ros_streams import (Harness, imu_msg, joint_msg, offline_run, start_monitor, stop,
                          trial_inputs, wait_until)
 
@@ -35,7 +35,7 @@ CONTRACT_TOPICS = {('/' + t.name).replace('//', '/') for t in contract.ALL}
 
 
 def offline_pipeline():
-    return SimulatorPipeline(load_params(), SimulatorConfig(length_spacing_m=1.0), INITIAL)
+    return GangwayStream(load_params(), SimulatorConfig(length_spacing_m=1.0), INITIAL)
 
 
 def fatigue_params(tmp_path):
@@ -84,10 +84,12 @@ def published_life(harness):
     return (harness.last(contract.DAMAGE.name).data, harness.last(contract.REMAINING_LIFE.name).data)
 
 
-def fed_fatigue(pipeline, received):
+def fed_fatigue(accumulator, received):
+    """``accumulator`` fed the received base stress one sample at a time."""
     for _, msg in received[contract.BASE_STRESS.name]:
-        pipeline.base_stress_msg(msg)
-    return pipeline
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        accumulator.push(np.array([stamp]), np.array([msg.vector.x]), np.array([msg.vector.z]))
+    return accumulator
 
 
 def read_bag(bag):
@@ -137,10 +139,10 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
                            'stamp_backwards': 1}
         harness.stream(seg1, responses)
         assert_outputs_equal(harness.received, responses)
-        offline = fed_fatigue(FatiguePipeline(MinerAccumulator(curve)), harness.received)
-        assert offline.damage > 0
+        offline = fed_fatigue(MinerAccumulator(curve), harness.received)
+        assert offline.governing_damage > 0
         wait_until(lambda: published_life(harness) == pytest.approx(
-            (offline.damage, offline.remaining_life_years), rel=1e-9, abs=0.0), 10.0,
+            (offline.governing_damage, offline.remaining_life_years), rel=1e-9, abs=0.0), 10.0,
             'the damage and remaining life of the offline run')
         # Refusals counted per reason; the stream went on (all outputs above); stale deck.
         wait_until(lambda: any('deck motion stale' in s.message and s.level == b'\x01'
@@ -201,10 +203,10 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
         responses3, _ = offline_run(offline_pipeline(), seg3)
         harness.stream(seg3, responses3, clock=True)
         assert_outputs_equal(harness.received, responses3)
-        resumed = fed_fatigue(FatiguePipeline(saved), harness.received)
-        assert resumed.damage > saved_damage
+        resumed = fed_fatigue(saved, harness.received)
+        assert resumed.governing_damage > saved_damage
         wait_until(lambda: published_life(harness) == pytest.approx(
-            (resumed.damage, resumed.remaining_life_years), rel=1e-9, abs=0.0), 10.0,
+            (resumed.governing_damage, resumed.remaining_life_years), rel=1e-9, abs=0.0), 10.0,
             'the damage and remaining life of the resumed run')
         outputs_b = {'/' + contract.TIP_DEFLECTION.name: harness.count(contract.TIP_DEFLECTION.name),
                      '/' + contract.BASE_STRESS.name: harness.count(contract.BASE_STRESS.name)}

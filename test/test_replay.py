@@ -193,13 +193,13 @@ def test_several_bags_continue_one_accumulator_in_time_order(trial, tmp_path, ca
     assert split['max_abs_base_stress_pa'] == whole['max_abs_base_stress_pa']
     apart = replayed(capsys, first)['damage'] + replayed(capsys, second)['damage']
     assert not math.isclose(apart, whole['damage'], rel_tol=1e-6)
-    # Bags that overlap (a recorder restarted): the repeated samples are dropped, named.
+    # Bags that overlap (a recorder restarted): the repeated samples are refused, named.
     overlap = write_messages(tmp_path / 'overlap', [m for m in messages
                                                     if m[2] < seam + 2 * 10**9], 'mcap')
     status, result, err = run(capsys, overlap, second)
     assert status == 0
     assert result['damage'] == pytest.approx(whole['damage'], rel=1e-9, abs=0)
-    assert any('topic deck/imu across bags: field header.stamp' in line for line in err)
+    assert any('topic deck/imu: message 0 refused (stamp_backwards)' in line for line in err)
 
 
 # ---------------------------------------------------------------- bad bags
@@ -241,7 +241,7 @@ def assert_warned(err, *parts):
 
 
 @pytest.mark.parametrize('storage', STORAGES)
-def test_stamps_backwards_and_nan_samples_are_dropped_and_named(trial, tmp_path, capsys,
+def test_stamps_backwards_and_nan_samples_are_refused_and_named(trial, tmp_path, capsys,
                                                                 storage):
     _, expected, messages = trial
     bad = damaged(damaged(messages, IMU_TOPIC, {6000: 5990}, nan_accel=(3000, 3001)),
@@ -249,12 +249,13 @@ def test_stamps_backwards_and_nan_samples_are_dropped_and_named(trial, tmp_path,
     bag = write_messages(tmp_path / 'bad', bad, storage)
     status, result, err = run(capsys, bag)
     assert status == 0
-    assert_warned(err, str(bag), 'topic deck/imu', 'field header.stamp',
-                  '1 samples not later than an earlier one dropped (first at message 6000)')
-    assert_warned(err, str(bag), 'topic gangway/joint_commands', 'field header.stamp',
-                  'first at message 500')
-    assert_warned(err, str(bag), 'topic deck/imu', 'field linear_acceleration',
-                  '2 non-finite samples dropped (first at message 3000)')
+    assert_warned(err, str(bag), 'topic deck/imu: message 6000 refused (stamp_backwards)',
+                  'not after the last accepted one')
+    assert_warned(err, str(bag), 'topic gangway/joint_commands: message 500 refused '
+                  '(stamp_backwards)')
+    for i in (3000, 3001):
+        assert_warned(err, str(bag), f'topic deck/imu: message {i} refused (not_finite)',
+                      'linear_acceleration.y is not finite')
     assert result['messages'] == expected['messages']
     # The partial result: exactly that of the bag without the dropped samples.
     clean = without(without(messages, IMU_TOPIC, {3000, 3001, 6000}),

@@ -36,7 +36,7 @@ def stamped(raw, msgtype, stamp_ns):
 def messages():
     """A sea trial as ``(topic, msgtype, log time, raw)`` with what a real recording holds:
     repeated deck stamps, joint commands stamped exactly at deck stamps, joint commands that
-    arrive 80 ms late (behind later deck samples), and a deck gap of 7.5 s."""
+    arrive 20 ms late (behind four later deck samples), and a deck gap of 7.5 s."""
     topics = seatrial.serialize_trial(seatrial.sample_trial(SPEC), SPEC)
     out = []
     (imu_topic, imu_type, _, imu_ns, imu_raw), (joint_topic, joint_type, _, joint_ns,
@@ -54,7 +54,7 @@ def messages():
         if k % 7 == 3:  # stamped at a deck sample's stamp
             t = imu_ns[np.searchsorted(imu_ns, t)]
             raw = stamped(raw, joint_type, t)
-        log = int(t) + (80_000_000 if k % 5 == 1 else 0)
+        log = int(t) + (20_000_000 if k % 5 == 1 else 0)
         out.append((joint_topic, joint_type, log, raw))
     topic, msgtype, _, stamps, raws = wind
     out += [(topic, msgtype, int(t), raw) for t, raw in zip(stamps, raws) if t < end]

@@ -1,13 +1,15 @@
-"""SimulatorPipeline: joint commands and wind that arrive ahead of deck samples stamped
-earlier (as a live executor may take them) give the stream of stamp order, the replay's."""
+"""The stream rule, per message as the node applies it: joint commands and wind that arrive
+ahead of deck samples stamped earlier (as a live executor may take them) give the stream of
+stamp order, the replay's; a held input is checked on arrival."""
 import math
 
-import pytest
 
 from g25_dynamics.simulator import SimulatorConfig
 from g25_io import contract
 from g25_io.params_file import load_params
-from g25_monitor.pipeline import Rejected, SimulatorPipeline
+from g25_dynamics import inputs, kernel
+from g25_dynamics.stream import GangwayStream
+from g25_monitor.nodes.simulator_node import imu_row, joint_row, wind_row
 from ros_streams import imu_msg, joint_msg, offline_run, trial_inputs, wind_msg
 
 INITIAL = {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0}
@@ -15,7 +17,7 @@ DECK = contract.DECK_IMU.name
 
 
 def pipeline():
-    return SimulatorPipeline(load_params(), SimulatorConfig(length_spacing_m=1.0), INITIAL)
+    return GangwayStream(load_params(), SimulatorConfig(length_spacing_m=1.0), INITIAL)
 
 
 def overtaking(events, lead):
@@ -51,25 +53,34 @@ def test_inputs_overtaking_queued_deck_samples_give_the_stamp_order_stream():
             (b.stamp_s, b.tip_deflection_z_m, b.base_stress_x_pa, b.base_stress_z_pa)
 
 
+def push(stream, msg):
+    """The reason a message is refused, or None: as the node converts and pushes it."""
+    kind, row_of = ((kernel.WIND, wind_row) if hasattr(msg, 'vector') else
+                    (kernel.JOINTS, joint_row) if hasattr(msg, 'name') else (kernel.DECK, imu_row))
+    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    try:
+        code = stream.push([kind], [stamp], [row_of(msg)]).codes[0]
+    except inputs.Refusal as exc:
+        return exc.reason
+    return inputs.REASONS[code - 1] if code else None
+
+
 def test_held_inputs_are_checked_on_arrival():
     p = pipeline()
     t0 = 1_700_000_000 * 10**9
-    p.deck_imu(imu_msg(t0, [0.0, 0.0, 9.81], [0.0] * 3, [0.0, 0.0, 0.0, 1.0]))
+    assert push(p, imu_msg(t0, [0.0, 0.0, 9.81], [0.0] * 3, [0.0, 0.0, 0.0, 1.0])) is None
     ahead = t0 + 50_000_000
     for msg, reason in ((joint_msg(ahead, [1.0, 0.0, 16.0]), 'out_of_range'),
                         (joint_msg(ahead, [math.nan, 0.0, 16.0]), 'not_finite'),
                         (joint_msg(ahead, [0.0, 0.0, 16.0], ['luff', 'slew', 'boom']),
                          'unknown_joint'),
+                        (joint_msg(ahead, [], []), 'malformed'),
                         (wind_msg(ahead, [math.inf, 0.0, 0.0]), 'not_finite')):
-        with pytest.raises(Rejected) as refused:
-            (p.wind if hasattr(msg, 'vector') else p.joint_command)(msg)
-        assert refused.value.reason == reason
-    p.joint_command(joint_msg(ahead, [0.1, 0.0, 16.0]))  # held: the deck is at t0
-    assert p.joint_targets['luff'] == 0.0
-    with pytest.raises(Rejected) as refused:
-        p.joint_command(joint_msg(ahead - 1_000_000, [0.1, 0.0, 16.0]))
-    assert refused.value.reason == 'stamp_backwards'
-    p.deck_imu(imu_msg(ahead - 5_000_000, [0.0, 0.0, 9.81], [0.0] * 3, [0.0, 0.0, 0.0, 1.0]))
-    assert p.joint_targets['luff'] == 0.0
-    p.deck_imu(imu_msg(ahead, [0.0, 0.0, 9.81], [0.0] * 3, [0.0, 0.0, 0.0, 1.0]))
-    assert p.joint_targets['luff'] == 0.1
+        assert push(p, msg) == reason
+    assert push(p, joint_msg(ahead, [0.1, 0.0, 16.0])) is None  # held: the deck is at t0
+    assert p.simulator.joint_targets['luff'] == 0.0
+    assert push(p, joint_msg(ahead - 1_000_000, [0.1, 0.0, 16.0])) == 'stamp_backwards'
+    push(p, imu_msg(ahead - 5_000_000, [0.0, 0.0, 9.81], [0.0] * 3, [0.0, 0.0, 0.0, 1.0]))
+    assert p.simulator.joint_targets['luff'] == 0.0
+    push(p, imu_msg(ahead, [0.0, 0.0, 9.81], [0.0] * 3, [0.0, 0.0, 0.0, 1.0]))
+    assert p.simulator.joint_targets['luff'] == 0.1
