@@ -8,10 +8,10 @@ then in the same run times
   without ``--out``), best of ``--repeat``;
 - its parts, each alone on the same bag, best of ``--repeat``:
   bag decoding (``bags.read_bags``, itself split into the MCAP record walk and the decode
-  and checks per topic), simulation (the input stream and ``Simulator.advance_stream``) and
+  per topic), simulation (the input rows through the stream rule and the kernel) and
   counting (``MinerAccumulator`` fed one second of stamp time at a time, as the replay does);
   and, within the simulation, the Newmark transitions a Simulator factorizes on the first
-  use of each configuration (timed by wrapping ``_PlaneSystem.add_transition``).
+  use of each configuration (timed by wrapping ``PlaneSystem.add_transition``).
 
 Each is printed as a multiple of real time (bag duration / wall time) and as a share of
 the whole. Usage: ``python bench/replay.py [--duration S] [--repeat N] [--profile]``
@@ -25,8 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from g25_dynamics import kernel, simulator
-from g25_dynamics.simulator import Simulator, SimulatorConfig
+from g25_dynamics import transitions
+from g25_dynamics.simulator import SimulatorConfig, output_arrays
+from g25_dynamics.stream import GangwayStream
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, replay, seatrial
@@ -49,10 +50,10 @@ def best(func, repeat):
 class Transitions:
     """Time and count of the Newmark transitions a Simulator factorizes on first use of a
     configuration (length-grid point, telescope speed level, wind level): a wrapper around
-    ``_PlaneSystem.add_transition`` while it is installed."""
+    ``PlaneSystem.add_transition`` while it is installed."""
 
     def __init__(self):
-        self.seconds, self.count, self.original = 0.0, 0, simulator._PlaneSystem.add_transition
+        self.seconds, self.count, self.original = 0.0, 0, transitions.PlaneSystem.add_transition
 
     def __enter__(self):
         original = self.original
@@ -62,26 +63,26 @@ class Transitions:
             original(plane, *args)
             self.seconds += time.perf_counter() - start
             self.count += 1
-        simulator._PlaneSystem.add_transition = timed
+        transitions.PlaneSystem.add_transition = timed
         return self
 
     def __exit__(self, *exc):
-        simulator._PlaneSystem.add_transition = self.original
+        transitions.PlaneSystem.add_transition = self.original
 
 
-def simulate(params, config, initial, data):
-    """The replay's simulation part alone: a Simulator, the input stream, advance_stream."""
-    first_ns = min(getattr(data, a).stamp_ns[0] for a in ('imu', 'joints', 'wind')
-                   if getattr(data, a) is not None)
-    sim = Simulator(params, config, start_time_s=float(replay.stamp_seconds([first_ns])[0]),
-                    initial_joints=initial)
-    stamp_ns, kinds, rows, _ = replay.input_stream(sim, data)
-    stamps = replay.stamp_seconds(stamp_ns)
-    outputs = np.empty((stamps.size, kernel.OUTPUTS))
-    for lo in range(0, stamps.size, replay.CHUNK_ROWS):
-        hi = min(lo + replay.CHUNK_ROWS, stamps.size)
-        outputs[lo:hi] = sim.advance_stream(stamps[lo:hi], kinds[lo:hi], rows[lo:hi])
-    return stamps, stamp_ns, kinds, outputs
+def simulate(params, config, initial, parts):
+    """The replay's simulation part alone: the input rows of each bag through the stream rule
+    (a GangwayStream), in the replay's chunks; returns the deck stamps (ns) and outputs."""
+    stream = GangwayStream(params, config, initial)
+    stamps, outputs = [], []
+    for part in parts:
+        kinds, stamp_ns, rows, preset, _ = replay.input_rows(part)
+        for lo in range(0, kinds.size, replay.CHUNK_ROWS):
+            hi = lo + replay.CHUNK_ROWS
+            result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi])
+            stamps.append(result.stamp_ns)
+            outputs.append(result.outputs)
+    return np.concatenate(stamps), np.concatenate(outputs)
 
 
 def main():
@@ -108,21 +109,20 @@ def main():
             [bag], params, config, curve, initial, progress=False), args.repeat)
         duration = result['duration_s']
         raw, t_walk = best(lambda: bags._load_raw(bag), args.repeat)
-        data, t_read = best(lambda: bags.read_bags([bag]), args.repeat)
+        (_, parts), t_read = best(lambda: bags.read_bags([bag]), args.repeat)
         decode = {}
-        for topic, (msgtype, _, check) in bags._INPUTS.items():
+        for topic, (msgtype, _, decoder) in bags._INPUTS.items():
             raws, times = raw.data['/' + topic], raw.times['/' + topic]
-            _, decode[topic] = best(lambda: check(topic, raws, times, []), args.repeat)
-        (stamps, stamp_ns, kinds, outputs), t_sim = best(
-            lambda: simulate(params, config, initial, data), args.repeat)
-        with Transitions() as transitions:
-            simulate(params, config, initial, data)
-        deck = kinds == kernel.DECK
-        series = replay.output_arrays(stamps[deck], outputs[deck])
+            _, decode[topic] = best(lambda: decoder(topic, raws, times, []), args.repeat)
+        (stamp_ns, outputs), t_sim = best(lambda: simulate(params, config, initial, parts),
+                                          args.repeat)
+        with Transitions() as filed:
+            simulate(params, config, initial, parts)
+        series = output_arrays(replay.stamp_seconds(stamp_ns), outputs)
 
         def count():
             acc = MinerAccumulator(curve)
-            replay.count_damage(acc, stamps[deck], stamp_ns[deck], series)
+            replay.count_damage(acc, stamp_ns, series)
             return acc
         acc, t_count = best(count, args.repeat)
         assert acc.governing_damage == record.accumulator.governing_damage
@@ -136,12 +136,12 @@ def main():
         rows = [('whole pipeline (timed_replay)', whole),
                 ('  bag decoding (bags.read_bags)', t_read),
                 ('    MCAP record walk', t_walk)]
-        rows += [(f'    decode + checks {topic}', t) for topic, t in decode.items()]
-        rows += [('  simulation (input stream + advance_stream)', t_sim),
-                 (f'    of which {transitions.count} Newmark transitions (first use)',
-                  transitions.seconds),
+        rows += [(f'    decode {topic}', t) for topic, t in decode.items()]
+        rows += [('  simulation (input rows + stream rule + kernel)', t_sim),
+                 (f'    of which {filed.count} Newmark transitions (first use)',
+                  filed.seconds),
                  ('  counting (MinerAccumulator, 1 s chunks)', t_count),
-                 ('  rest (refusal check, outputs, summary)',
+                 ('  rest (refusal warnings, outputs, summary)',
                   max(whole - t_read - t_sim - t_count, 0.0))]
         print(f'{"part":46s} {"wall s":>8s} {"x real time":>12s} {"share":>7s}')
         for name, t in rows:

@@ -1,10 +1,10 @@
 """Offline replay of recorded bags through the stream rule, the Simulator and the
 MinerAccumulator, as the nodes run them.
 
-Each bag's input messages, in the order they were logged (their arrival at the recorder),
-become input rows (:func:`input_rows`) that go through :class:`g25_dynamics.stream.
-GangwayStream`, the rule the simulator node applies to each message as it arrives, in
-compiled chunks; bags follow each other in time order as one stream. The base stress is then
+Each bag's input messages become input rows in stamp order (:func:`input_rows`) that go
+through :class:`g25_dynamics.stream.GangwayStream`, the rule the simulator node applies to
+each message as it arrives, in compiled chunks; bags follow each other in time order as one
+stream. The base stress is then
 counted one second of stamp time at a time (rainflow does not depend on how its input is
 chunked), so the damage is the fatigue node's.
 """
@@ -50,11 +50,15 @@ def stamp_seconds(stamp_ns):
 
 
 def input_rows(data):
-    """Every input message of one bag as the stream rule's rows, in arrival order.
+    """Every input message of one bag as the stream rule's rows, in stamp order.
 
-    Returns (kinds, stamps_ns, rows, preset codes, message index within its topic). Arrival
-    is the log time; at equal log times joint commands come first, then wind, then deck
-    samples (as the stream rule orders equal stamps).
+    Returns (kinds, stamps_ns, rows, preset codes, message index within its topic). The
+    topics are merged by stamp (at equal stamps joint commands, then wind, then deck
+    samples), each kept in its log-time order: a message stamped before an earlier-logged one
+    of its topic stays where it was logged (keyed by the latest stamp before it), so the rule
+    refuses it as the node would. Stamp order is what the rule gives live for any arrival in
+    which no joint command or wind sample comes after a later-stamped deck sample; a log's
+    own receipt times (coarse on sim time, another subscriber's) do not order the inputs.
     """
     parts = []
     if data.imu is not None:
@@ -73,10 +77,11 @@ def input_rows(data):
         rows[:, 0:3] = data.wind.velocity
         parts.append((data.wind, kernel.WIND, rows, np.zeros(rows.shape[0], np.int64)))
     kinds = np.concatenate([np.full(p[0].stamp_ns.size, p[1]) for p in parts])
-    log_time = np.concatenate([p[0].log_time_ns for p in parts])
-    order = np.lexsort((kinds == kernel.DECK, kinds == kernel.WIND, log_time))
-    return (kinds[order], np.concatenate([p[0].stamp_ns for p in parts])[order],
-            np.concatenate([p[2] for p in parts])[order],
+    stamps = np.concatenate([p[0].stamp_ns for p in parts])
+    key = np.concatenate([np.maximum.accumulate(p[0].stamp_ns) for p in parts])
+    priority = np.select([kinds == kernel.JOINTS, kinds == kernel.WIND], [0, 1], 2)
+    order = np.lexsort((np.arange(kinds.size), priority, key))
+    return (kinds[order], stamps[order], np.concatenate([p[2] for p in parts])[order],
             np.concatenate([p[3] for p in parts])[order],
             np.concatenate([np.arange(p[0].stamp_ns.size) for p in parts])[order])
 

@@ -84,8 +84,9 @@ def offline_run(stream, events):
         try:
             result = stream.push([kind], [stamp], [row_of(msg)])
             reason = inputs.REASONS[result.codes[0] - 1] if result.codes[0] else None
-            if result.stamp_ns.size:
-                out = response(result.stamp_ns[-1] * 1e-9, result.outputs[-1])
+            if result.stamp_ns.size:  # stamped as rclpy gives seconds: sec + nanosec * 1e-9
+                out = response(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                               result.outputs[-1])
         except inputs.Refusal as exc:
             reason = exc.reason
         if reason:

@@ -217,8 +217,8 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
         harness.close()
     # Shutdown saved the state of every sample.
     final = load_state(tmp_path / 'state.json', curve)
-    assert final.samples == resumed.accumulator.samples
-    assert_close(final.governing_damage, resumed.damage)
+    assert final.samples == resumed.samples
+    assert_close(final.governing_damage, resumed.governing_damage)
     # Bag A, repaired at B's start, holds every message of run A's first stream at least.
     bag_b = next(p for p in sorted((tmp_path / 'logs').iterdir()) if p != bag_a)
     counts_a, _ = read_bag(bag_a)

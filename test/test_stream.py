@@ -36,7 +36,8 @@ def stamped(raw, msgtype, stamp_ns):
 def messages():
     """A sea trial as ``(topic, msgtype, log time, raw)`` with what a real recording holds:
     repeated deck stamps, joint commands stamped exactly at deck stamps, joint commands that
-    arrive 20 ms late (behind four later deck samples), and a deck gap of 7.5 s."""
+    arrive 20 ms early (ahead of four deck samples stamped before them, as an executor that
+    serves the joint subscription first delivers them), and a deck gap of 7.5 s."""
     topics = seatrial.serialize_trial(seatrial.sample_trial(SPEC), SPEC)
     out = []
     (imu_topic, imu_type, _, imu_ns, imu_raw), (joint_topic, joint_type, _, joint_ns,
@@ -54,7 +55,7 @@ def messages():
         if k % 7 == 3:  # stamped at a deck sample's stamp
             t = imu_ns[np.searchsorted(imu_ns, t)]
             raw = stamped(raw, joint_type, t)
-        log = int(t) + (20_000_000 if k % 5 == 1 else 0)
+        log = int(t) - (20_000_000 if k % 5 == 1 else 0)
         out.append((joint_topic, joint_type, log, raw))
     topic, msgtype, _, stamps, raws = wind
     out += [(topic, msgtype, int(t), raw) for t, raw in zip(stamps, raws) if t < end]
@@ -63,7 +64,8 @@ def messages():
 
 def per_message(messages, shift_ns=0):
     """The simulator node's path, without DDS: each message converted by the node's own
-    converters and pushed alone, in the arrival order ``replay.input_rows`` defines."""
+    converters and pushed alone, in the order it arrived (log time; at equal log times joint
+    commands, wind, deck samples)."""
     convert = {'deck/imu': (kernel.DECK, simulator_node.imu_row),
                'gangway/joint_commands': (kernel.JOINTS, simulator_node.joint_row),
                'wind': (kernel.WIND, simulator_node.wind_row)}
