@@ -151,13 +151,12 @@ def gravity_reading(q, gravity):
     return out
 
 
-@numba.njit(cache=True)
-def _apply_deck(state, row, stamp, options):
+@numba.njit(cache=True, inline='always')
+def _apply_deck(deck, deck_time_s, steps, awaiting_deck, row, stamp, options):
     """Take a deck sample at ``stamp``: the readings and the filtered angular acceleration."""
-    deck = state.deck
     given = int(row[DECK_GIVEN])
-    first = state.awaiting_deck[0] == 1
-    previous = state.steps[0] * options.dt if first else state.deck_time_s[1]
+    first = awaiting_deck[0] == 1
+    previous = steps[0] * options.dt if first else deck_time_s[1]
     interval = stamp - previous
     omega = row[3:6].copy() if given & OMEGA_GIVEN else deck[ANGULAR_VELOCITY].copy()
     if not first and interval > 0:
@@ -170,47 +169,52 @@ def _apply_deck(state, row, stamp, options):
     deck[ANGULAR_VELOCITY] = omega
     if given & ORIENTATION_GIVEN:
         deck[GRAVITY] = gravity_reading(row[6:10], options.gravity)
-    state.deck_time_s[0], state.deck_time_s[1] = previous, stamp
-    state.awaiting_deck[0] = 0
+    deck_time_s[0], deck_time_s[1] = previous, stamp
+    awaiting_deck[0] = 0
 
 
-@numba.njit(cache=True)
-def _apply_joints(state, row, options):
+@numba.njit(cache=True, inline='always')
+def _apply_joints(drives, efforts, row, options):
     """Joint targets and efforts from the time reached (a torque-driven angle has no target)."""
     given = int(row[JOINT_GIVEN])
     for j in range(3):
         torque_driven = (j == 0 and options.luff_torque_driven) or \
             (j == 1 and options.slew_torque_driven)
         if given & (1 << j) and not torque_driven:
-            state.drives[TARGET, j] = row[j]
+            drives[TARGET, j] = row[j]
     for j in range(2):
         if given & (1 << (6 + j)):
-            state.efforts[j] = row[6 + j]
+            efforts[j] = row[6 + j]
 
 
-@numba.njit(cache=True)
-def respond(state, options, vertical, horizontal, loads_v, loads_h):
-    """The response at the time reached into ``state.last``: both planes, dead weight added
-    when on."""
-    z_v, z_h, drives = state.z_vertical, state.z_horizontal, state.drives
-    g = state.grid_index[0]
-    v = _plane_outputs(z_v, z_v.size // 3, options.luff_torque_driven, -1.0,
-                       vertical.outputs[g], vertical.residual[g], loads_v)
-    h = _plane_outputs(z_h, z_h.size // 3, options.slew_torque_driven, 1.0,
-                       horizontal.outputs[g], horizontal.residual[g], loads_h)
+@numba.njit(cache=True, inline='always')
+def _respond(z_v, z_h, drives, gravity, g, options, out_v, res_v, dead_v, out_h, res_h,
+             dead_h, loads_v, loads_h, last):
+    """The response at the time reached into ``last``: both planes at grid point ``g``, dead
+    weight added when on."""
+    v = _plane_outputs(z_v, z_v.size // 3, options.luff_torque_driven, -1.0, out_v[g],
+                       res_v[g], loads_v)
+    h = _plane_outputs(z_h, z_h.size // 3, options.slew_torque_driven, 1.0, out_h[g],
+                       res_h[g], loads_h)
     if options.dead_weight:
         axes = boom_axes(drives[POSITION, 0], drives[POSITION, 1])
-        gravity = state.deck[GRAVITY]
-        v += dead_weight_outputs(vertical.dead_weight, drives[POSITION, 2], options.grid_origin,
+        v += dead_weight_outputs(dead_v, drives[POSITION, 2], options.grid_origin,
                                  options.grid_spacing, _dot3(gravity, axes[2]))
-        h += dead_weight_outputs(horizontal.dead_weight, drives[POSITION, 2],
-                                 options.grid_origin, options.grid_spacing,
-                                 _dot3(gravity, axes[0]))
-    last = state.last
+        h += dead_weight_outputs(dead_h, drives[POSITION, 2], options.grid_origin,
+                                 options.grid_spacing, _dot3(gravity, axes[0]))
     last[0], last[1], last[2] = h[0], v[0], h[1]
     for c in range(3):
         last[3 + c] = h[2 + c]
         last[6 + c] = v[1 + c]
+
+
+@numba.njit(cache=True)
+def respond(state, options, vertical, horizontal, loads_v, loads_h):
+    """The response at the time reached into ``state.last``."""
+    _respond(state.z_vertical, state.z_horizontal, state.drives, state.deck[GRAVITY],
+             state.grid_index[0], options, vertical.outputs, vertical.residual,
+             vertical.dead_weight, horizontal.outputs, horizontal.residual,
+             horizontal.dead_weight, loads_v, loads_h, state.last)
 
 
 @numba.njit(cache=True)
@@ -240,6 +244,10 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                                       horizontal.up, horizontal.down)
     inertia_v, inertia_h = vertical.inertia, horizontal.inertia
     node_velocity, node_wind = horizontal.node_velocity, horizontal.node_wind
+    out_v, res_v, dead_v = vertical.outputs, vertical.residual, vertical.dead_weight
+    out_h, res_h, dead_h = horizontal.outputs, horizontal.residual, horizontal.dead_weight
+    awaiting, efforts, last = state.awaiting_deck, state.efforts, state.last
+    tip_force = state.tip_force_n
     dt = options.dt
     torque_v, torque_h = options.luff_torque_driven, options.slew_torque_driven
     n_v_all, n_h_all = z_v.size // 3, z_h.size // 3
@@ -249,17 +257,17 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     for i in range(start, stamps.size):
         kind = kinds[i]
         if kind == JOINTS:
-            _apply_joints(state, rows[i], options)
-            outputs[i] = state.last
+            _apply_joints(drives, efforts, rows[i], options)
+            outputs[i] = last
             resumed = False
             continue
         if kind == WIND:
             deck[WIND_VELOCITY] = rows[i, :3]
-            outputs[i] = state.last
+            outputs[i] = last
             resumed = False
             continue
         if kind == DECK and not (resumed and i == start):
-            _apply_deck(state, rows[i], stamps[i], options)
+            _apply_deck(deck, deck_time, steps, awaiting, rows[i], stamps[i], options)
         target = int(math.floor(stamps[i] / dt + 1e-9))
         stepped = False
         while steps[0] < target:
@@ -306,7 +314,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 (0.0 if torque_h else drives[ACCELERATION, 1] * math.cos(drives[POSITION, 0]))
             loads_v[0] = -_dot3(f, axes[2])
             loads_v[1] = -pitch
-            loads_v[2] = state.tip_force_n[0]
+            loads_v[2] = tip_force[0]
             loads_h[0] = -_dot3(f, axes[0])
             loads_h[1] = yaw
             loads_h[2] = options.drag_factor * normal * abs(normal)
@@ -319,9 +327,9 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 loads_h[loads_h.size - n_h:] = node_wind[index] @ (
                     options.drag_factor * (relative * np.abs(relative) - normal * abs(normal)))
             if torque_v:
-                loads_v[3] = state.efforts[0]
+                loads_v[3] = efforts[0]
             if torque_h:
-                loads_h[4] = state.efforts[1]
+                loads_h[4] = efforts[1]
             z_v[:] = A_v[slot_vertical] @ z_v + B_v[slot_vertical] @ loads_v
             z_h[:] = A_h[slot_horizontal] @ z_h + B_h[slot_horizontal] @ loads_h
             if torque_v:
@@ -333,7 +341,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
             steps[0] += 1
             stepped = True
         if stepped:
-            respond(state, options, vertical, horizontal, loads_v, loads_h)
-        outputs[i] = state.last
+            _respond(z_v, z_h, drives, deck[GRAVITY], grid_index[0], options, out_v, res_v,
+                     dead_v, out_h, res_h, dead_h, loads_v, loads_h, last)
+        outputs[i] = last
         resumed = False
     return OK, stamps.size, 0, 0, grid_index[0]

@@ -28,6 +28,7 @@ commanded position.
 from dataclasses import dataclass
 import math
 
+import numba
 import numpy as np
 
 from g25_dynamics import inputs, kernel, transitions
@@ -194,6 +195,7 @@ class Simulator:
         self._loads = (np.zeros(self.vertical.B.shape[2]), np.zeros(self.horizontal.B.shape[2]))
         self._loads[0][:v_loads.size], self._loads[1][:h_loads.size] = v_loads, h_loads
         self._pending = None
+        self._tables_key, self._entry = None, None
         kernel.respond(self.state, self.options, *self._tables(), *self._loads)
 
     # -- state ------------------------------------------------------------------------------
@@ -242,10 +244,24 @@ class Simulator:
         return np.array(v), np.array(h)
 
     def _tables(self):
-        """Both planes' kernel tables, with the transitions filed so far."""
-        (v, h), (inertia_v, inertia_h) = self._grid_tables, self._inertia
-        return (transitions.plane_tables(self.vertical, v, inertia_v),
-                transitions.plane_tables(self.horizontal, h, inertia_h))
+        """Both planes' kernel tables with the transitions filed so far (by any Simulator of
+        this configuration: filing one may replace the arrays, hence the count as key)."""
+        key = (self.vertical.count, self.horizontal.count)
+        if self._tables_key != key:
+            (v, h), (inertia_v, inertia_h) = self._grid_tables, self._inertia
+            self._tables_cache = (transitions.plane_tables(self.vertical, v, inertia_v),
+                                  transitions.plane_tables(self.horizontal, h, inertia_h))
+            self._tables_key = key
+        return self._tables_cache
+
+    def _kernel(self, args):
+        """The compiled stepping loop for these argument types. Numba's dispatcher types a
+        tuple argument in Python, about 6 us a call (a fifth of a message's cost on the node
+        path), so the entry point of the signature is found once and called directly."""
+        if self._entry is None:
+            signature = tuple(numba.typeof(a) for a in args)
+            self._entry = kernel.advance_samples.compile(signature)
+        return self._entry
 
     def restarted(self):
         """A new record (:mod:`g25_dynamics.stream`): the static equilibrium at the pose
@@ -314,9 +330,9 @@ class Simulator:
         outputs = np.empty((stamps.size, kernel.OUTPUTS))
         start, resumed = 0, False
         while True:
-            status, start, speed_level, wind_level, index = kernel.advance_samples(
-                stamps, kinds, rows, self.options, self.state, *self._tables(), *self._loads,
-                outputs, start, resumed)
+            args = (stamps, kinds, rows, self.options, self.state, *self._tables(),
+                    *self._loads, outputs, start, resumed)
+            status, start, speed_level, wind_level, index = self._kernel(args)(*args)
             if status == kernel.OK:
                 return outputs
             plane = self.vertical if status == kernel.NEEDS_VERTICAL else self.horizontal

@@ -81,23 +81,28 @@ class GangwayStream:
         kinds = np.asarray(kinds, dtype=np.int64).reshape(-1)
         stamps_ns = np.asarray(stamps_ns, dtype=np.int64).reshape(-1)
         rows = np.ascontiguousarray(rows, dtype=float).reshape(kinds.size, kernel.ROW)
-        codes = np.zeros(kinds.size, np.int64) if preset is None else \
-            np.array(preset, dtype=np.int64).reshape(-1)
+        codes = np.zeros(kinds.size, np.int64)
         columns = np.full(kinds.size, -1, np.int64)
         previous_deck_ns = self.last_ns[kernel.DECK]
-        fresh = np.flatnonzero(codes == 0)
-        fresh_codes, fresh_columns = codes[fresh], columns[fresh]
-        inputs.admit(kinds[fresh], stamps_ns[fresh], rows[fresh], self.last_ns,
-                     self.bounds.joint_low, self.bounds.joint_high, fresh_codes, fresh_columns)
-        codes[fresh], columns[fresh] = fresh_codes, fresh_columns
-        accepted = codes == 0
-        if (kinds.size == 1 and accepted[0] and kinds[0] == kernel.DECK and self.started
+        if preset is None:
+            inputs.admit(kinds, stamps_ns, rows, self.last_ns, self.bounds.joint_low,
+                         self.bounds.joint_high, codes, columns)
+        else:  # rows refused where they were decoded are not admitted
+            codes[:] = preset
+            fresh = np.flatnonzero(codes == 0)
+            fresh_codes, fresh_columns = codes[fresh], columns[fresh]
+            inputs.admit(kinds[fresh], stamps_ns[fresh], rows[fresh], self.last_ns,
+                         self.bounds.joint_low, self.bounds.joint_high, fresh_codes,
+                         fresh_columns)
+            codes[fresh], columns[fresh] = fresh_codes, fresh_columns
+        if (kinds.size == 1 and codes[0] == 0 and kinds[0] == kernel.DECK and self.started
                 and not self._held[0].size
                 and stamps_ns[0] - previous_deck_ns <= self.max_gap_ns):
             # One deck sample, nothing held, no gap: the rule's order is the sample alone.
             t = (stamps_ns - self.origin_ns) * 1e-9
             return PushResult(codes, columns, stamps_ns, self.simulator.run_rows(
                 t, kinds, rows), np.zeros(1, bool))
+        accepted = codes == 0
         decks = np.flatnonzero(accepted & (kinds == kernel.DECK))
         others = np.flatnonzero(accepted & (kinds != kernel.DECK))
         seq, held_stamps, held_kinds, held_rows = self._held
