@@ -11,7 +11,6 @@ import math
 import numba
 
 JOINT_NAMES = ('luff', 'slew', 'telescope')
-LUFF, SLEW, TELESCOPE = 0, 1, 2
 
 
 @numba.njit(cache=True)

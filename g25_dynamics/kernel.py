@@ -152,6 +152,20 @@ def gravity_reading(q, gravity):
 
 
 @numba.njit(cache=True, inline='always')
+def _transition(A, B, z, loads, scratch):
+    """z <- A z + B s, the Newmark step (in place, through ``scratch``): explicit loops, as
+    the matrices are small (at most 3 x 41 rows) and a BLAS call per step costs more."""
+    for r in range(z.size):
+        total = 0.0
+        for c in range(z.size):
+            total += A[r, c] * z[c]
+        for c in range(loads.size):
+            total += B[r, c] * loads[c]
+        scratch[r] = total
+    z[:] = scratch
+
+
+@numba.njit(cache=True, inline='always')
 def _apply_deck(deck, deck_time_s, steps, awaiting_deck, row, stamp, options):
     """Take a deck sample at ``stamp``: the readings and the filtered angular acceleration."""
     given = int(row[DECK_GIVEN])
@@ -248,6 +262,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     out_h, res_h, dead_h = horizontal.outputs, horizontal.residual, horizontal.dead_weight
     awaiting, efforts, last = state.awaiting_deck, state.efforts, state.last
     tip_force = state.tip_force_n
+    f, scratch_v, scratch_h = np.empty(3), np.empty(z_v.size), np.empty(z_h.size)
     dt = options.dt
     torque_v, torque_h = options.luff_torque_driven, options.slew_torque_driven
     n_v_all, n_h_all = z_v.size // 3, z_h.size // 3
@@ -307,7 +322,9 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
             t_next = (steps[0] + 1) * dt
             span = deck_time[1] - deck_time[0]
             frac = 1.0 if span <= 0 else min(1.0, max(0.0, (t_next - deck_time[0]) / span))
-            f = deck[PREVIOUS_FORCE] + frac * (deck[FORCE] - deck[PREVIOUS_FORCE]) - deck[GRAVITY]
+            for c in range(3):
+                f[c] = deck[PREVIOUS_FORCE, c] + frac * (deck[FORCE, c] - deck[PREVIOUS_FORCE, c]) \
+                    - deck[GRAVITY, c]
             pitch = _dot3(deck[ANGULAR_ACCELERATION], axes[0]) + \
                 (0.0 if torque_v else drives[ACCELERATION, 0])
             yaw = _dot3(deck[ANGULAR_ACCELERATION], axes[2]) + \
@@ -330,8 +347,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 loads_v[3] = efforts[0]
             if torque_h:
                 loads_h[4] = efforts[1]
-            z_v[:] = A_v[slot_vertical] @ z_v + B_v[slot_vertical] @ loads_v
-            z_h[:] = A_h[slot_horizontal] @ z_h + B_h[slot_horizontal] @ loads_h
+            _transition(A_v[slot_vertical], B_v[slot_vertical], z_v, loads_v, scratch_v)
+            _transition(A_h[slot_horizontal], B_h[slot_horizontal], z_h, loads_h, scratch_h)
             if torque_v:
                 drives[POSITION, 0] = drives[TARGET, 0] = z_v[0]
                 drives[VELOCITY, 0], drives[ACCELERATION, 0] = z_v[n_v_all], z_v[2 * n_v_all]

@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from g25_dynamics import inputs, kernel, transitions
-from g25_dynamics.joints import JOINT_NAMES, LUFF, SLEW, TELESCOPE
+from g25_dynamics.joints import JOINT_NAMES
 
 
 @dataclass(frozen=True)

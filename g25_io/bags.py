@@ -25,7 +25,6 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, Q
                                 QosTime)
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 
-from g25_dynamics.joints import JOINT_NAMES
 from g25_io import contract
 from g25_io.cdr import IMU_DOUBLES, VECTOR3_DOUBLES, decode_joint_states, decode_stamped
 from g25_io.mcap import TYPESTORE, BagLog, salvage_records

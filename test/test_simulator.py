@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from g25_dynamics import beam, damping, elements, reduction
+from g25_dynamics import beam, damping, elements
 from g25_dynamics.simulator import Simulator, SimulatorConfig
 from g25_io.params_file import load_params
 

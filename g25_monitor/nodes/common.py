@@ -1,12 +1,24 @@
 """What the nodes share: parameter declaration, QoS, input counters and the spin loop."""
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
 from threadpoolctl import threadpool_limits
 
 from g25_dynamics.inputs import REASONS
+
+
+def diagnostics(node, level, message, values):
+    """A ``/diagnostics`` array of ``node``'s one status, stamped with its clock (sim time on
+    a bag replay): ``values`` are ``(key, text)`` pairs."""
+    status = DiagnosticStatus(level=level, name=node.get_fully_qualified_name(),
+                              hardware_id='g25', message=message,
+                              values=[KeyValue(key=k, value=v) for k, v in values])
+    return DiagnosticArray(header=Header(stamp=node.get_clock().now().to_msg()),
+                           status=[status])
 
 
 def stamp_ns(stamp):

@@ -29,21 +29,21 @@ parameters below are its settings).
 from pathlib import Path
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from std_msgs.msg import Float64, Header
-
 import numpy as np
+from std_msgs.msg import Float64
 
 from g25_dynamics import inputs, kernel
 from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import Checkpointer, StateFileError, load_state
 from g25_io import contract
-from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin, stamp_ns
+from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
+                                     spin, stamp_ns)
 from g25_monitor.nodes.recorder import Recorder
 
 STRESS_KIND = np.array([inputs.STRESS])
@@ -291,12 +291,8 @@ class FatigueNode(Node):
         if self.log is not None:
             values += [('log bag', str(self.log.bag_dir)),
                        ('log files', str(len(self.log.files)))]
-        status = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
-                                  hardware_id='g25',
-                                  message='; '.join(problems) if problems else 'accumulating',
-                                  values=[KeyValue(key=k, value=v) for k, v in values])
-        self.diag_pub.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
-                                              status=[status]))
+        self.diag_pub.publish(diagnostics(
+            self, level, '; '.join(problems) if problems else 'accumulating', values))
 
     def shutdown(self):
         """Save the state and close the log (SIGINT, SIGTERM, end of spin)."""

@@ -10,7 +10,7 @@ import dataclasses
 import math
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
 import rclpy
@@ -26,7 +26,8 @@ from g25_dynamics.stream import GangwayStream
 from g25_dynamics.transitions import prepare_transitions
 from g25_io import contract
 from g25_io.params_file import load_params
-from g25_monitor.nodes.common import InputStats, declare_parameters, qos_profile, spin, stamp_ns
+from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
+                                     spin, stamp_ns)
 
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
 """Edges of the deck callback time histogram since start (ms): 1 us to 10 s, 4 % per bin."""
@@ -288,13 +289,9 @@ class SimulatorNode(Node):
                 values.append((f'deck/imu callback_ms p{q} since start',
                                f'{CALLBACK_BINS_MS[k + 1]:.4f}'))
             values.append(('deck/imu callback_ms samples since start', str(cumulative[-1])))
-        status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if problems else DiagnosticStatus.OK,
-            name=self.get_fully_qualified_name(), hardware_id='g25',
-            message='; '.join(problems) if problems else 'running',
-            values=[KeyValue(key=k, value=v) for k, v in values])
-        self.diag_pub.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
-                                              status=[status]))
+        self.diag_pub.publish(diagnostics(
+            self, DiagnosticStatus.WARN if problems else DiagnosticStatus.OK,
+            '; '.join(problems) if problems else 'running', values))
 
 
 def main(args=None):
