@@ -78,7 +78,7 @@ class SNCurve:
     Attributes
     ----------
     name : str
-        The curve's name as CONTRACT.md spells it (``'B1:air'``, ``'m=4,log_a=15.117'``).
+        The curve's name as docs/INTERFACE.md spells it (``'B1:air'``, ``'m=4,log_a=15.117'``).
     m1, log_a1 : float
         Negative inverse slope and log10 intercept (S in MPa) for N <= ``knee_cycles``.
     m2, log_a2 : float or None
@@ -267,7 +267,7 @@ def basquin_curve(m1, log_a1, m2=None, log_a2=None, **corrections):
 
 
 def parse_sn_curve(name, **corrections):
-    """The S-N curve a CONTRACT.md name denotes.
+    """The S-N curve a docs/INTERFACE.md name denotes.
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """Read and write the simulator's rosbag2 bags (MCAP or sqlite3 storage, version 9 = Jazzy).
 
-Reading returns structure-of-arrays series per input topic (CONTRACT.md): `ImuSeries`,
+Reading returns structure-of-arrays series per input topic (docs/INTERFACE.md): `ImuSeries`,
 `JointSeries`, `WindSeries` in a `BagData`, each in log-time (arrival) order with the log
 time of every sample. MCAP files are read with the tolerant record walk of
 :func:`g25_io.mcap.salvage_records`, sqlite3 bags with rosbags; the messages are decoded many
@@ -9,11 +9,11 @@ at once from their CDR bytes by :mod:`g25_io.cdr`.
 Topics are matched in both forms a recorder may write: relative (``deck/imu``) and
 absolute in the root namespace (``/deck/imu``); the writer here uses the absolute form.
 
-Damage in a bag is reported, not raised: a truncated MCAP yields its intact records, a
-missing topic, a wrong message type, non-finite samples, stamps going backwards each add a
-line to ``BagData.warnings`` naming the topic, field and message index, and bad samples are
-dropped (the checks section below). ValueError (naming the file) only when nothing usable is
-left.
+Damage in a bag is reported, not raised: a truncated MCAP yields its intact records; a
+missing topic, a wrong message type or a message of a wrong layout each add a line to
+``BagData.warnings``. The samples themselves are not checked here: the stream rule
+(:mod:`g25_dynamics.stream`) admits or refuses each, as live. ValueError (naming the file)
+only when nothing usable is left.
 """
 from dataclasses import dataclass, field
 import math
@@ -29,8 +29,6 @@ from g25_io import contract
 from g25_io.cdr import IMU_DOUBLES, VECTOR3_DOUBLES, decode_joint_states, decode_stamped
 from g25_io.mcap import TYPESTORE, BagLog, salvage_records
 
-FRAME_ID = 'deck'
-"""frame_id of ``deck/imu`` and ``wind`` (CONTRACT.md)."""
 
 
 @dataclass
@@ -240,10 +238,9 @@ def iter_raw(paths):
         yield topic, msgtype, int(times[i]), data[i]
 
 
-# ================================================================ checks
-# What a recorded sample must be to be used, and what is dropped or refused otherwise. Each
-# function takes one input topic's messages in log-time order, decodes them (g25_io.cdr),
-# adds a warning per problem to ``warnings`` and returns the series of what is kept.
+# ---------------------------------------------------------------- decoding per topic
+# Each function takes one input topic's messages in log-time order, decodes them
+# (g25_io.cdr), warns of a message it cannot decode and returns the series of the others.
 
 def _first(mask):
     return int(np.flatnonzero(mask)[0])
@@ -255,9 +252,9 @@ def _decoded(where, raws, doubles, warnings):
     if not keep.all():
         warnings.append(f'{where}: {np.sum(~keep)} messages of a wrong layout dropped '
                         f'(first at message {_first(~keep)})')
-    other = sorted(frames - {FRAME_ID})
+    other = sorted(frames - {contract.DECK_FRAME})
     if other:
-        warnings.append(f'{where}: field header.frame_id: {other} instead of {FRAME_ID!r}; '
+        warnings.append(f'{where}: field header.frame_id: {other} instead of {contract.DECK_FRAME!r}; '
                         'samples used as if in deck')
     return stamp, values, keep
 
@@ -281,7 +278,6 @@ def _joints(where, raws, log_time, warnings):
     return JointSeries(stamp, log_time, values[0], values[1], values[2],
                        np.concatenate(given, axis=1), refusal)
 
-# ================================================================ end of the checks
 
 
 # ---------------------------------------------------------------- reading

@@ -46,3 +46,5 @@ OUTPUTS = (TIP_DEFLECTION, BASE_STRESS, DAMAGE, REMAINING_LIFE, DIAGNOSTICS)
 ALL = INPUTS + OUTPUTS
 
 BASE_FRAME = 'g25_base'
+DECK_FRAME = 'deck'
+"""Frame of ``deck/imu`` and ``wind``: the transfer deck, equal to ``g25_base`` at slew 0."""

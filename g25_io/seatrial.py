@@ -18,7 +18,7 @@ Sea state and vessel (thesis 4.3.1 and A.2)
     4.3.1, Fig. 4.8).
 
 Frames
-    ``deck`` (CONTRACT.md): x forward along the vessel, y to port (outboard, the boom at
+    ``deck`` (docs/INTERFACE.md): x forward along the vessel, y to port (outboard, the boom at
     slew 0), z up: the vessel body frame of REP-103. Roll is about x, pitch about y, yaw is
     not modelled (the vessel keeps heading on DP).
 """
@@ -572,7 +572,7 @@ def _header(stamp_ns):
     types = TYPESTORE.types
     sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
     return types['std_msgs/msg/Header'](types['builtin_interfaces/msg/Time'](sec, nsec),
-                                        bags.FRAME_ID)
+                                        contract.DECK_FRAME)
 
 
 def serialize_trial(trial, spec):

@@ -16,9 +16,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64, Header
 
+from g25_dynamics.joints import JOINT_NAMES
 from g25_io import contract, seatrial
 
-JOINT_NAMES = ['luff', 'slew', 'telescope']
 
 
 def header(stamp_ns, frame):
@@ -28,7 +28,7 @@ def header(stamp_ns, frame):
 
 
 def imu_msg(stamp_ns, accel, gyro, quat):
-    return Imu(header=header(stamp_ns, 'deck'), orientation=Quaternion(
+    return Imu(header=header(stamp_ns, contract.DECK_FRAME), orientation=Quaternion(
         x=float(quat[0]), y=float(quat[1]), z=float(quat[2]), w=float(quat[3])),
         angular_velocity=Vector3(x=float(gyro[0]), y=float(gyro[1]), z=float(gyro[2])),
         linear_acceleration=Vector3(x=float(accel[0]), y=float(accel[1]), z=float(accel[2])))
@@ -40,7 +40,7 @@ def joint_msg(stamp_ns, positions, names=JOINT_NAMES):
 
 
 def wind_msg(stamp_ns, velocity):
-    return Vector3Stamped(header=header(stamp_ns, 'deck'), vector=Vector3(
+    return Vector3Stamped(header=header(stamp_ns, contract.DECK_FRAME), vector=Vector3(
         x=float(velocity[0]), y=float(velocity[1]), z=float(velocity[2])))
 
 

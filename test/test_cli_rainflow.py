@@ -1,4 +1,4 @@
-"""``g25 rainflow`` as CONTRACT.md gives it."""
+"""``g25 rainflow`` as docs/INTERFACE.md gives it."""
 import json
 import subprocess
 import sys

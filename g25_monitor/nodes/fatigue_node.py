@@ -1,4 +1,4 @@
-"""``fatigue_node``: online fatigue life from ``g25/base_stress``, and the MCAP log (CONTRACT.md).
+"""``fatigue_node``: online fatigue life from ``g25/base_stress``, and the MCAP log (docs/INTERFACE.md).
 
 Feeds the base-stress samples to the :class:`~g25_fatigue.miner.MinerAccumulator` through
 its checkpointer, each sample admitted by the contract's input rule

@@ -1,4 +1,4 @@
-"""``simulator_node``: the gangway simulator on the ROS 2 graph (CONTRACT.md).
+"""``simulator_node``: the gangway simulator on the ROS 2 graph (docs/INTERFACE.md).
 
 Subscribes ``deck/imu``, ``gangway/joint_commands`` and ``wind``; for every deck sample (or at
 ``output_rate_hz``) publishes ``g25/tip_deflection`` and ``g25/base_stress`` stamped with the
