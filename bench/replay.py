@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from g25_dynamics import transitions
-from g25_dynamics.simulator import SimulatorConfig, output_arrays
+from g25_dynamics.simulator import Response, SimulatorConfig
 from g25_dynamics.stream import GangwayStream
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
@@ -118,7 +118,7 @@ def main():
                                           args.repeat)
         with Transitions() as filed:
             simulate(params, config, initial, parts)
-        series = output_arrays(replay.stamp_seconds(stamp_ns), outputs)
+        series = Response.of(replay.stamp_seconds(stamp_ns), outputs)
 
         def count():
             acc = MinerAccumulator(curve)

@@ -25,7 +25,7 @@ With ``drive='torque'`` the luff or slew angle is a degree of freedom driven by 
 effort (the rotating-beam formulation of App. B.2, eq. 4.30, 4.33) instead of following the
 commanded position.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import math
 
 import numba
@@ -75,38 +75,38 @@ class SimulatorConfig:
     angular_acceleration_cutoff_hz: float = 2.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Response:
-    """Simulator outputs at one stamp (SI units, frame ``g25_base``).
+    """Simulator outputs (SI units, frame ``g25_base``) at one stamp, or as arrays at many.
 
     Tip deflection x (lateral) and z (normal to the boom in the vertical plane), tip twist,
     and the outer-fibre normal stresses (Pa) from lateral (x) and vertical (z) bending at the
-    base; ``section_stresses_pa`` holds (x, z) at the base, the overlap start (main boom) and
-    the overlap end (T-boom).
+    base; ``section_stresses_pa`` (..., 3, 2) holds (x, z) at the base, the overlap start
+    (main boom) and the overlap end (T-boom). Fields are also read by name, ``r['stamp_s']``.
     """
 
-    stamp_s: float
-    tip_deflection_x_m: float
-    tip_deflection_z_m: float
-    tip_torsion_rad: float
-    base_stress_x_pa: float
-    base_stress_z_pa: float
-    section_stresses_pa: tuple
+    stamp_s: np.ndarray
+    tip_deflection_x_m: np.ndarray
+    tip_deflection_z_m: np.ndarray
+    tip_torsion_rad: np.ndarray
+    base_stress_x_pa: np.ndarray
+    base_stress_z_pa: np.ndarray
+    section_stresses_pa: np.ndarray
 
+    @classmethod
+    def of(cls, stamp_s, rows):
+        """The response of output rows of :meth:`Simulator.run_rows`, (9,) or (n, 9): tip x,
+        tip z, tip twist, stress x at the three sections, stress z at the three sections."""
+        rows = np.asarray(rows, dtype=float)
+        return cls(np.asarray(stamp_s, dtype=float), rows[..., 0], rows[..., 1], rows[..., 2],
+                   rows[..., 3], rows[..., 6], np.stack([rows[..., 3:6], rows[..., 6:9]], -1))
 
-def output_arrays(stamps, outputs):
-    """Outputs (n, 9) of :meth:`Simulator.advance_stream` as named arrays."""
-    return {'stamp_s': stamps, 'tip_deflection_x_m': outputs[:, 0],
-            'tip_deflection_z_m': outputs[:, 1], 'tip_torsion_rad': outputs[:, 2],
-            'base_stress_x_pa': outputs[:, 3], 'base_stress_z_pa': outputs[:, 6],
-            'section_stresses_pa': np.stack([outputs[:, 3:6], outputs[:, 6:9]], axis=-1)}
+    def __getitem__(self, name):
+        return getattr(self, name)
 
-
-def response(stamp, row):
-    """The :class:`Response` of one output row of :meth:`Simulator.advance_stream`."""
-    return Response(float(stamp), float(row[0]), float(row[1]), float(row[2]), float(row[3]),
-                    float(row[6]), tuple((float(row[3 + i]), float(row[6 + i]))
-                                         for i in range(3)))
+    def __eq__(self, other):
+        return isinstance(other, Response) and all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
 
 
 class Simulator:
@@ -232,7 +232,7 @@ class Simulator:
     @property
     def response(self):
         """The :class:`Response` at the time reached."""
-        return response(self.time_s, self.state.last)
+        return Response.of(self.time_s, self.state.last)
 
     def _static_loads(self, tip_force_n):
         """Dynamic load scalars of the initial state: deck at rest, no wind, joints still.
@@ -349,7 +349,7 @@ class Simulator:
             kinds.insert(0, kernel.DECK)
             rows.insert(0, row)
         out = self.run_rows(np.array(stamps), np.array(kinds, dtype=np.int64), np.array(rows))
-        return response(stamp, out[-1])
+        return Response.of(stamp, out[-1])
 
     def advance_stream(self, stamps_s, kinds, rows):
         """Apply input rows in order in one compiled call; outputs after each row (n, 9).
@@ -395,12 +395,10 @@ class Simulator:
         """Feed deck samples in order and return the outputs at each time, as arrays.
 
         The same as ``set_deck_motion(t, f, w, q)`` then ``advance(t)`` per sample, in one
-        compiled call. Returns a dict of (n,) arrays: ``stamp_s``, ``tip_deflection_x_m``,
-        ``tip_deflection_z_m``, ``tip_torsion_rad``, ``base_stress_x_pa``,
-        ``base_stress_z_pa`` and (n, 3, 2) ``section_stresses_pa``. A bad sample raises the
+        compiled call. Returns the :class:`Response` of (n,) arrays. A bad sample raises the
         :class:`~g25_dynamics.inputs.Refusal` naming it, before any sample is used.
         """
         stamps = np.asarray(stamps_s, dtype=float).reshape(-1)
         rows = inputs.deck_rows(linear_accelerations, angular_velocities, orientations)
         outputs = self.advance_stream(stamps, np.full(stamps.size, kernel.DECK), rows)
-        return output_arrays(stamps, outputs)
+        return Response.of(stamps, outputs)

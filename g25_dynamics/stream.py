@@ -30,7 +30,7 @@ PushResult = namedtuple('PushResult', ['codes', 'columns', 'stamp_ns', 'outputs'
                                        'record_start'])
 """What :meth:`GangwayStream.push` did: per input row the reason code (0 applied, else
 ``inputs.REASONS[code - 1]``) and the column at fault; per accepted deck sample its stamp
-(int ns), its outputs (m, 9) (:func:`g25_dynamics.simulator.output_arrays`) and whether it
+(int ns), its outputs (m, 9) (:meth:`g25_dynamics.simulator.Response.of`) and whether it
 started a record."""
 
 class GangwayStream:

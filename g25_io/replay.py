@@ -16,7 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 from g25_dynamics import inputs, kernel
-from g25_dynamics.simulator import output_arrays
+from g25_dynamics.simulator import Response
 from g25_dynamics.stream import GangwayStream
 from g25_fatigue.miner import MinerAccumulator
 from g25_io import bags
@@ -34,7 +34,7 @@ class ReplayRecord:
     """What a replay computed: outputs at every accepted deck stamp, damage once a second."""
 
     stamp_ns: np.ndarray
-    outputs: dict
+    outputs: Response
     damage_stamp_ns: np.ndarray
     damage: np.ndarray
     remaining_life_years: np.ndarray
@@ -136,7 +136,7 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     if not stamps.size:
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
-    series = output_arrays(stamp_seconds(stamps), np.concatenate(outputs))
+    series = Response.of(stamp_seconds(stamps), np.concatenate(outputs))
     acc = MinerAccumulator(curve, hysteresis_pa)
     damage_t, damage, life = count_damage(acc, stamps, series)
     return ReplayRecord(stamps, series, damage_t, damage, life, acc, data, stream.records)

@@ -72,7 +72,7 @@ def offline_run(stream, events):
     does (its own message converters, one push per message): the responses of the deck
     samples (None where refused) and the refusals per reason."""
     from g25_dynamics import inputs, kernel
-    from g25_dynamics.simulator import response
+    from g25_dynamics.simulator import Response
     from g25_monitor.nodes import simulator_node
     convert = {contract.JOINT_COMMANDS.name: (kernel.JOINTS, simulator_node.joint_row),
                contract.WIND.name: (kernel.WIND, simulator_node.wind_row),
@@ -85,7 +85,7 @@ def offline_run(stream, events):
             result = stream.push([kind], [stamp], [row_of(msg)])
             reason = inputs.REASONS[result.codes[0] - 1] if result.codes[0] else None
             if result.stamp_ns.size:  # stamped as rclpy gives seconds: sec + nanosec * 1e-9
-                out = response(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                out = Response.of(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
                                result.outputs[-1])
         except inputs.Refusal as exc:
             reason = exc.reason

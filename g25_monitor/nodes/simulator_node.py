@@ -21,7 +21,7 @@ from std_msgs.msg import Header
 
 from g25_dynamics import inputs, kernel
 from g25_dynamics.inputs import joint_ranges
-from g25_dynamics.simulator import SimulatorConfig, response
+from g25_dynamics.simulator import Response, SimulatorConfig
 from g25_dynamics.stream import GangwayStream
 from g25_dynamics.transitions import prepare_transitions
 from g25_io import contract
@@ -218,7 +218,7 @@ class SimulatorNode(Node):
         result = self._push(contract.DECK_IMU.name, kernel.DECK, msg, imu_row)
         if result is not None and result.stamp_ns.size:
             stamp, row = int(result.stamp_ns[-1]), result.outputs[-1]
-            self.response = response(stamp * 1e-9, row)
+            self.response = Response.of(stamp * 1e-9, row)
             if (self._last_output_ns is None
                     or stamp - self._last_output_ns >= self.output_period_ns):
                 self._last_output_ns = stamp
