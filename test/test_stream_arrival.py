@@ -74,6 +74,12 @@ def test_held_inputs_are_checked_on_arrival():
                         (joint_msg(ahead, [math.nan, 0.0, 16.0]), 'not_finite'),
                         (joint_msg(ahead, [0.0, 0.0, 16.0], ['luff', 'slew', 'boom']),
                          'unknown_joint'),
+                        # The reason is the refusal's type, not words found in its text.
+                        (joint_msg(ahead, [0.0, 0.0, 16.0], ['luff', 'slew',
+                                                             'backwards_winch']),
+                         'unknown_joint'),
+                        (joint_msg(ahead, [0.0, 0.0], ['luff', 'luff']), 'malformed'),
+                        (joint_msg(ahead, [0.0, 0.0, 16.0], ['luff', 'slew']), 'malformed'),
                         (joint_msg(ahead, [], []), 'malformed'),
                         (wind_msg(ahead, [math.inf, 0.0, 0.0]), 'not_finite')):
         assert push(p, msg) == reason
