@@ -76,10 +76,11 @@ def simulate(params, config, initial, parts):
     stream = GangwayStream(params, config, initial)
     stamps, outputs = [], []
     for part in parts:
-        kinds, stamp_ns, rows, preset, _ = replay.input_rows(part)
+        kinds, stamp_ns, rows, preset, _, log_ns = replay.input_rows(part)
         for lo in range(0, kinds.size, replay.CHUNK_ROWS):
             hi = lo + replay.CHUNK_ROWS
-            result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi])
+            result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi],
+                                 log_ns[lo:hi])
             stamps.append(result.stamp_ns)
             outputs.append(result.outputs)
     return np.concatenate(stamps), np.concatenate(outputs)

@@ -18,9 +18,10 @@ import numpy as np
 from g25_dynamics import kernel
 from g25_dynamics.joints import JOINT_NAMES
 
-REASONS = ('not_finite', 'out_of_range', 'unknown_joint', 'malformed', 'stamp_backwards')
+REASONS = ('not_finite', 'out_of_range', 'unknown_joint', 'malformed', 'stamp_backwards',
+           'stamp_future')
 """Why an input was refused; each has its own counter in ``/diagnostics``."""
-NOT_FINITE, OUT_OF_RANGE, UNKNOWN_JOINT, MALFORMED, STAMP_BACKWARDS = range(1, 6)
+NOT_FINITE, OUT_OF_RANGE, UNKNOWN_JOINT, MALFORMED, STAMP_BACKWARDS, STAMP_FUTURE = range(1, 7)
 
 STRESS = 4
 """Kind of a base-stress row (``g25/base_stress``: σ_x, σ_z in Pa), beside the kernel's kinds."""
@@ -142,20 +143,24 @@ def value_refusal(kind, row, joint_low, joint_high):
 
 
 @numba.njit(cache=True)
-def admit(kinds, stamps_ns, rows, last_ns, joint_low, joint_high, codes, columns):
+def admit(kinds, stamps_ns, rows, last_ns, joint_low, joint_high, codes, columns,
+          latest_ns=None):
     """Check rows in arrival order; fill ``codes`` and ``columns`` (see :func:`value_refusal`).
 
-    A row whose values pass is refused as stamp_backwards when its stamp (int ns) is before
-    ``last_ns[kind]``, the last accepted stamp of its input, or equal to it for a deck or
-    stress sample (one sample per instant). An accepted row moves ``last_ns[kind]`` to its
-    stamp; a refused one changes nothing.
+    A row whose values pass is refused as stamp_future when its stamp (int ns) is after
+    ``latest_ns[i]`` (the clock then plus ``max_future_s``; None: no clock), else as
+    stamp_backwards when it is before ``last_ns[kind]``, the last accepted stamp of its
+    input, or equal to it for a deck or stress sample (one sample per instant). An accepted
+    row moves ``last_ns[kind]`` to its stamp; a refused one changes nothing.
     """
     for i in range(kinds.size):
         kind = kinds[i]
         code, column = value_refusal(kind, rows[i], joint_low, joint_high)
         if code == 0:
             strict = kind == kernel.DECK or kind == STRESS
-            if stamps_ns[i] < last_ns[kind] or (strict and stamps_ns[i] == last_ns[kind]):
+            if latest_ns is not None and stamps_ns[i] > latest_ns[i]:
+                code = STAMP_FUTURE
+            elif stamps_ns[i] < last_ns[kind] or (strict and stamps_ns[i] == last_ns[kind]):
                 code = STAMP_BACKWARDS
             else:
                 last_ns[kind] = stamps_ns[i]
@@ -174,6 +179,9 @@ def refusal(kind, row, code, column, stamp_ns=None, last_ns=None):
         last = '' if last_ns is None else f' ({last_ns} ns)'
         return Refusal(reason, f'{name}: stamp {stamp_ns} ns is not after the last accepted '
                                f'one{last}')
+    if code == STAMP_FUTURE:
+        return Refusal(reason, f'{name}: stamp {stamp_ns} ns is more than max_future_s ahead '
+                               'of the clock')
     field = COLUMN_NAMES[kind][column]
     if code == NOT_FINITE:
         return Refusal(reason, f'{name}: {field} is not finite ({row[column]!r})')

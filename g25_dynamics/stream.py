@@ -46,13 +46,16 @@ class GangwayStream:
         Wind (m/s in ``deck``) until the first wind sample.
     max_gap_s : float
         A longer interval between accepted deck samples ends a record (s).
+    max_future_s : float
+        An input stamped this much after the clock given with it is refused (s).
     """
 
     def __init__(self, params, config, initial_joints, constant_wind=(0.0, 0.0, 0.0),
-                 max_gap_s=5.0):
+                 max_gap_s=5.0, max_future_s=5.0):
         self.params, self.config = params, config
         self.bounds = inputs.input_bounds(params)
         self.max_gap_ns = int(round(max_gap_s * 1e9))
+        self.max_future_ns = int(round(max_future_s * 1e9))
         self.last_ns = inputs.last_stamps()
         """Last accepted stamp (int ns) per input kind."""
         self.simulator = Simulator(params, config, initial_joints, wind=constant_wind)
@@ -70,13 +73,15 @@ class GangwayStream:
         """Whether a deck sample has been applied (a record is running)."""
         return self.origin_ns is not None
 
-    def push(self, kinds, stamps_ns, rows, preset=None):
+    def push(self, kinds, stamps_ns, rows, preset=None, clock_ns=None):
         """Apply input rows in arrival order; returns a :class:`PushResult`.
 
         ``kinds`` are ``kernel.DECK``, ``JOINTS`` or ``WIND``, ``stamps_ns`` int64 header
         stamps, ``rows`` as :data:`g25_dynamics.kernel.ROW` (``inputs.deck_row`` and its
         kin). ``preset`` (optional int codes) refuses rows already found malformed or naming
-        an unknown joint where they were decoded.
+        an unknown joint where they were decoded. ``clock_ns`` (optional, int ns, one or one
+        per row) is the clock at arrival: ROS time in a node, the log time in a replay; a row
+        stamped more than ``max_future_s`` after it is refused (stamp_future).
         """
         kinds = np.asarray(kinds, dtype=np.int64).reshape(-1)
         stamps_ns = np.asarray(stamps_ns, dtype=np.int64).reshape(-1)
@@ -84,16 +89,20 @@ class GangwayStream:
         codes = np.zeros(kinds.size, np.int64)
         columns = np.full(kinds.size, -1, np.int64)
         previous_deck_ns = self.last_ns[kernel.DECK]
+        latest = None
+        if clock_ns is not None:
+            latest = np.empty(kinds.size, np.int64)
+            latest[:] = np.asarray(clock_ns, np.int64) + self.max_future_ns
         if preset is None:
             inputs.admit(kinds, stamps_ns, rows, self.last_ns, self.bounds.joint_low,
-                         self.bounds.joint_high, codes, columns)
+                         self.bounds.joint_high, codes, columns, latest)
         else:  # rows refused where they were decoded are not admitted
             codes[:] = preset
             fresh = np.flatnonzero(codes == 0)
             fresh_codes, fresh_columns = codes[fresh], columns[fresh]
             inputs.admit(kinds[fresh], stamps_ns[fresh], rows[fresh], self.last_ns,
                          self.bounds.joint_low, self.bounds.joint_high, fresh_codes,
-                         fresh_columns)
+                         fresh_columns, None if latest is None else latest[fresh])
             codes[fresh], columns[fresh] = fresh_codes, fresh_columns
         if (kinds.size == 1 and codes[0] == 0 and kinds[0] == kernel.DECK and self.started
                 and not self._held[0].size

@@ -52,7 +52,8 @@ def stamp_seconds(stamp_ns):
 def input_rows(data):
     """Every input message of one bag as the stream rule's rows, in stamp order.
 
-    Returns (kinds, stamps_ns, rows, preset codes, message index within its topic). The
+    Returns (kinds, stamps_ns, rows, preset codes, message index within its topic, log
+    time ns: the clock of the stamp_future check). The
     topics are merged by stamp (at equal stamps joint commands, then wind, then deck
     samples), each kept in its log-time order: a message stamped before an earlier-logged one
     of its topic stays where it was logged (keyed by the latest stamp before it), so the rule
@@ -83,7 +84,8 @@ def input_rows(data):
     order = np.lexsort((np.arange(kinds.size), priority, key))
     return (kinds[order], stamps[order], np.concatenate([p[2] for p in parts])[order],
             np.concatenate([p[3] for p in parts])[order],
-            np.concatenate([np.arange(p[0].stamp_ns.size) for p in parts])[order])
+            np.concatenate([np.arange(p[0].stamp_ns.size) for p in parts])[order],
+            np.concatenate([p[0].log_time_ns for p in parts])[order])
 
 
 def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index):
@@ -119,11 +121,12 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     with tqdm(total=total, unit='msg', desc='replay', disable=not progress,
               leave=False) as bar:
         for part in parts:
-            kinds, stamp_ns, rows, preset, index = input_rows(part)
+            kinds, stamp_ns, rows, preset, index, log_ns = input_rows(part)
             codes, columns = [], []
             for lo in range(0, kinds.size, CHUNK_ROWS):
                 hi = min(lo + CHUNK_ROWS, kinds.size)
-                result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi])
+                result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi],
+                                     log_ns[lo:hi])
                 codes.append(result.codes)
                 columns.append(result.columns)
                 stamps.append(result.stamp_ns)

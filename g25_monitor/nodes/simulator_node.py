@@ -56,6 +56,8 @@ PARAMETERS = {
                    (-60.0, 60.0)),
     'wind_z_m_s': (0.0, 'constant wind in deck z (m/s) until a wind message arrives',
                    (-60.0, 60.0)),
+    'max_future_s': (5.0, 'an input stamped more than this after the node clock (ROS time, s) '
+                     'is refused as stamp_future', (0.01, 86400.0)),
     'max_gap_s': (5.0, 'a longer interval between deck samples (stamp time, s) ends a record: '
                   'the dynamics restart from rest at the pose commanded', (0.01, 3600.0)),
     'output_rate_hz': (0.0, 'rate of tip deflection and base stress in stamp time (Hz); 0: one '
@@ -133,6 +135,27 @@ def wind_row(msg):
     return inputs.wind_row(_vector(msg.vector))
 
 
+class SampleGaps:
+    """Deck samples lost on the way (DDS drops a best-effort sample when a queue is full),
+    inferred from the stamp intervals: an interval of k nominal periods (the median of the
+    last 200 intervals) lost k - 1 samples. Intervals across a record start are not counted
+    here: the stream rule counts those as gaps."""
+
+    def __init__(self, window=200):
+        self.intervals = np.zeros(window, np.int64)
+        self.seen = 0
+        self.nominal_ns = 0
+        self.dropped = 0
+
+    def add(self, interval_ns):
+        if self.nominal_ns and interval_ns > 1.5 * self.nominal_ns:
+            self.dropped += int(round(interval_ns / self.nominal_ns)) - 1
+        self.intervals[self.seen % self.intervals.size] = interval_ns
+        self.seen += 1
+        if self.seen % self.intervals.size == 0:  # the median, once per window
+            self.nominal_ns = int(np.median(self.intervals))
+
+
 class SimulatorNode(Node):
     """Feeds the contract's inputs to the simulator and publishes its outputs."""
 
@@ -151,11 +174,13 @@ class SimulatorNode(Node):
             {'luff': p['initial_luff_rad'], 'slew': p['initial_slew_rad'],
              'telescope': p['initial_telescope_m']},
             constant_wind=(p['wind_x_m_s'], p['wind_y_m_s'], p['wind_z_m_s']),
-            max_gap_s=p['max_gap_s'])
+            max_gap_s=p['max_gap_s'], max_future_s=p['max_future_s'])
         # Every telescope-speed transition now, so that no deck callback waits for one.
         prepare_transitions(params, config)
         self.response = None
         """The latest response (every deck sample, published or not)."""
+        self.errors, self.window_errors, self.last_error = 0, 0, None
+        self.deck_period = SampleGaps()
         self.tip_pub = self.create_publisher(Vector3Stamped, contract.TIP_DEFLECTION.name,
                                              qos_profile(contract.TIP_DEFLECTION.qos))
         self.stress_pub = self.create_publisher(Vector3Stamped, contract.BASE_STRESS.name,
@@ -192,9 +217,11 @@ class SimulatorNode(Node):
         stats.window += 1
         stats.last_receipt = self._steady()
         stamp = stamp_ns(msg.header.stamp)
+        # ROS time 0 is no clock yet (sim time before the first /clock): no future check.
+        clock = self.get_clock().now().nanoseconds or None
         try:
             row = row_of(msg)
-            result = self.stream.push([kind], [stamp], [row])
+            result = self.stream.push([kind], [stamp], [row], clock_ns=clock)
             if result.codes[0]:
                 raise inputs.refusal(kind, row, result.codes[0], result.columns[0], stamp,
                                      self.stream.last_ns[kind])
@@ -207,17 +234,43 @@ class SimulatorNode(Node):
         stats.last_stamp = msg.header.stamp
         return result
 
+    def _failed(self, what, exc):
+        """An exception in a callback: counted and reported as ERROR, never the end of the
+        node (the message it came with changed nothing the stream rule had not applied)."""
+        self.errors += 1
+        self.window_errors += 1
+        self.last_error = f'{what}: {type(exc).__name__}: {exc}'
+        self.get_logger().error(self.last_error, throttle_duration_sec=1.0)
+
     def on_joints(self, msg):
-        self._push(contract.JOINT_COMMANDS.name, kernel.JOINTS, msg, joint_row)
+        try:
+            self._push(contract.JOINT_COMMANDS.name, kernel.JOINTS, msg, joint_row)
+        except Exception as exc:  # noqa: BLE001 (no exception ends the node)
+            self._failed(contract.JOINT_COMMANDS.name, exc)
 
     def on_wind(self, msg):
-        self._push(contract.WIND.name, kernel.WIND, msg, wind_row)
+        try:
+            self._push(contract.WIND.name, kernel.WIND, msg, wind_row)
+        except Exception as exc:  # noqa: BLE001
+            self._failed(contract.WIND.name, exc)
 
     def on_imu(self, msg):
         start = time.perf_counter()
+        try:
+            self._deck_sample(msg)
+        except Exception as exc:  # noqa: BLE001
+            self._failed(contract.DECK_IMU.name, exc)
+        self.callback_times.append(time.perf_counter() - start)
+
+    def _deck_sample(self, msg):
+        previous = self.stream.last_ns[kernel.DECK]
         result = self._push(contract.DECK_IMU.name, kernel.DECK, msg, imu_row)
         if result is not None and result.stamp_ns.size:
             stamp, row = int(result.stamp_ns[-1]), result.outputs[-1]
+            if not result.record_start[-1]:
+                self.deck_period.add(stamp - previous)
+            if not np.isfinite(row).all():
+                raise FloatingPointError(f'outputs at stamp {stamp} ns are not finite: withheld')
             self.response = Response.of(stamp * 1e-9, row)
             if (self._last_output_ns is None
                     or stamp - self._last_output_ns >= self.output_period_ns):
@@ -229,7 +282,6 @@ class SimulatorNode(Node):
                 self.tip_pub.publish(tip)
                 self.stress_pub.publish(stress)
                 self.outputs += 1
-        self.callback_times.append(time.perf_counter() - start)
 
     def publish_diagnostics(self):
         now = self._steady()
@@ -250,6 +302,8 @@ class SimulatorNode(Node):
         rejected = sum(s.window_rejected for s in self.stats.values())
         if rejected:
             problems.append(f'{rejected} messages refused')
+        if self.window_errors:
+            problems.append(f'{self.window_errors} callback errors, the last: {self.last_error}')
         values = []
         for topic, stats in self.stats.items():
             values += stats.values(topic, window, now)
@@ -259,6 +313,10 @@ class SimulatorNode(Node):
                    for topic, sub in self.inputs.items()]
         sim = self.stream.simulator
         values.append(('outputs published', str(self.outputs)))
+        values.append(('deck/imu inferred dropped', str(self.deck_period.dropped)))
+        values.append(('callback errors', str(self.errors)))
+        if self.last_error:
+            values.append(('last callback error', self.last_error))
         values.append(('model records', str(self.stream.records)))
         if self.stream.started:
             values.append(('model time_s', f'{sim.time_s:.9f}'))
@@ -289,8 +347,11 @@ class SimulatorNode(Node):
                 values.append((f'deck/imu callback_ms p{q} since start',
                                f'{CALLBACK_BINS_MS[k + 1]:.4f}'))
             values.append(('deck/imu callback_ms samples since start', str(cumulative[-1])))
+        level = (DiagnosticStatus.ERROR if self.window_errors else
+                 DiagnosticStatus.WARN if problems else DiagnosticStatus.OK)
+        self.window_errors = 0
         self.diag_pub.publish(diagnostics(
-            self, DiagnosticStatus.WARN if problems else DiagnosticStatus.OK,
+            self, level,
             '; '.join(problems) if problems else 'running', values))
 
 

@@ -1,0 +1,95 @@
+"""No single message harms the simulator node (issue: always-on monitoring), over real DDS: a
+deck sample stamped in 2038, a first deck sample stamped 0 and NaN, an empty JointState, wind
+and deck readings of 1e300, a joint command stamped in 2038. The process stays up, every
+refusal is counted under its reason, nothing published is non-finite, and the valid samples
+after each bad one are applied (one bad stamp does not make the stream refuse what follows).
+"""
+import math
+import time
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+
+from g25_io import contract
+from ros_streams import Harness, header, imu_msg, joint_msg, start_monitor, stop, wait_until, \
+    wind_msg
+
+pytestmark = pytest.mark.ros
+
+DECK, JOINTS, WIND = contract.DECK_IMU.name, contract.JOINT_COMMANDS.name, contract.WIND.name
+G = [0.0, 0.0, 9.81]
+LEVEL = [0.0, 0.0, 0.0, 1.0]
+FAR_FUTURE_NS = 2147483647 * 10**9  # sec = INT32_MAX, 2038
+
+
+def deck(stamp_ns, accel=G):
+    return imu_msg(stamp_ns, accel, [0.0] * 3, LEVEL)
+
+
+def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
+    harness = Harness('hazard_harness')
+    node = start_monitor(ros_env, {'length_spacing_m': 1.0, 'initial_telescope_m': 16.0,
+                                   'diagnostics_period_s': 0.3},
+                         module='g25_monitor.nodes.simulator_node',
+                         log_path=tmp_path / 'node.log')
+    try:
+        harness.wait_connected()
+        now = time.time_ns()
+        sent = []
+
+        def send(topic, msg, pause=0.004):
+            harness.pubs[topic].publish(msg)
+            sent.append(topic)
+            time.sleep(pause)
+
+        # The very first deck sample stamped 0, and NaN: refused, no record started at 0.
+        send(DECK, deck(0, [math.nan, 0.0, 9.81]))
+        t = now
+        for _ in range(50):
+            t += 5_000_000
+            send(DECK, deck(t))
+        bad = [(DECK, deck(FAR_FUTURE_NS)), (JOINTS, JointState(header=header(t, ''))),
+               (WIND, wind_msg(t, [1e300, 0.0, 0.0])), (DECK, deck(t + 1, [1e300, 0.0, 9.81])),
+               (JOINTS, joint_msg(FAR_FUTURE_NS, [0.0, 0.0, 17.0]))]
+        for topic, msg in bad:
+            send(topic, msg)
+            for _ in range(20):  # the valid stream goes on after each
+                t += 5_000_000
+                send(DECK, deck(t))
+        send(JOINTS, joint_msg(t, [0.0, 0.0, 17.0]))  # after the 2038 command: accepted
+        for _ in range(20):
+            t += 5_000_000
+            send(DECK, deck(t))
+        valid_decks = 50 + 20 * len(bad) + 20
+        wait_until(lambda: harness.count(contract.BASE_STRESS.name) >= valid_decks, 30.0,
+                   f'{valid_decks} outputs')
+        assert node.poll() is None  # still running
+
+        def counters():
+            statuses = harness.statuses('/simulator_node')
+            return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+        wait_until(lambda: counters().get(f'{JOINTS} received') == '3', 10.0, 'diagnostics')
+        values = counters()
+        assert values[f'{DECK} rejected not_finite'] == '1'
+        assert values[f'{DECK} rejected stamp_future'] == '1'
+        assert values[f'{DECK} rejected out_of_range'] == '1'
+        assert values[f'{DECK} rejected stamp_backwards'] == '0'
+        assert values[f'{JOINTS} rejected malformed'] == '1'
+        assert values[f'{JOINTS} rejected stamp_future'] == '1'
+        assert values[f'{WIND} rejected out_of_range'] == '1'
+        assert values['callback errors'] == '0'
+        assert values['model records'] == '1'
+        assert values['model joint telescope held'] == '17'
+        stress = np.array([[m.vector.x, m.vector.z]
+                           for _, m in harness.received[contract.BASE_STRESS.name]])
+        tip = np.array([[m.vector.x, m.vector.z]
+                        for _, m in harness.received[contract.TIP_DEFLECTION.name]])
+        assert len(stress) == valid_decks and np.isfinite(stress).all() and \
+            np.isfinite(tip).all()
+        assert np.abs(stress).max() < 400e6  # the dead weight and a still deck, not 1e300
+        assert stop(node) == 0
+    finally:
+        if node.poll() is None:
+            node.kill()
+        harness.close()
