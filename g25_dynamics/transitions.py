@@ -5,9 +5,17 @@ Each plane's modal system (:class:`PlaneSystem`) has one Newmark-beta transition
 telescope speed level and wind damping level. A transition is factorized once, on first use
 or ahead of time by :func:`prepare_transitions`, and filed in a slot that every
 :class:`~g25_dynamics.simulator.Simulator` of the same parameters and configuration reads.
+
+The length grid and the prepared transitions (seconds of work) are also kept on disk
+(:func:`disk_cached`), keyed by the parameters, the configuration and this package's source,
+so that a node restarted with the same ones is ready at once.
 """
 import functools
+import hashlib
 import math
+import os
+from pathlib import Path
+import pickle
 
 import numpy as np
 
@@ -15,10 +23,49 @@ from g25_dynamics import kernel, reduction
 from g25_dynamics.newmark import Newmark
 
 
+SOURCE_DIGEST = hashlib.sha256(b''.join(
+    path.read_bytes() for path in sorted(Path(__file__).parent.glob('*.py')))).hexdigest()
+"""Digest of this package's source: a cached result of other code is never used."""
+
+
+def cache_dir():
+    """Folder of the disk cache: ``$G25_CACHE_DIR``, else ``$XDG_CACHE_HOME/g25_monitor``
+    (``~/.cache/g25_monitor``)."""
+    if os.environ.get('G25_CACHE_DIR'):
+        return Path(os.environ['G25_CACHE_DIR'])
+    return Path(os.environ.get('XDG_CACHE_HOME') or Path.home() / '.cache') / 'g25_monitor'
+
+
+def disk_cached(name, key, build):
+    """``build()``, or its result saved by an earlier call with the same ``name`` and ``key``
+    (a repr of immutable values) and the same source. A cache that cannot be read is built
+    again; one that cannot be written is only not kept (the result is the same)."""
+    digest = hashlib.sha256(repr((key, SOURCE_DIGEST)).encode()).hexdigest()[:32]
+    path = cache_dir() / f'{name}-{digest}.pickle'
+    try:
+        with open(path, 'rb') as f:
+            return pickle.load(f)
+    except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ValueError):
+        pass
+    value = build()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(f'.{os.getpid()}.partial')
+        with open(partial, 'wb') as f:
+            pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(partial, path)  # whole or absent, also with two processes at once
+    except OSError:
+        pass
+    return value
+
+
 @functools.lru_cache(maxsize=8)
 def length_grid(params, spacing, n_vertical, n_horizontal):
-    """Cached :func:`reduction.build_length_grid` (parameters are immutable)."""
-    return reduction.build_length_grid(params, spacing, n_vertical, n_horizontal)
+    """:func:`reduction.build_length_grid`, cached in memory and on disk (parameters are
+    immutable)."""
+    return disk_cached('grid', (params, spacing, n_vertical, n_horizontal),
+                       lambda: reduction.build_length_grid(params, spacing, n_vertical,
+                                                           n_horizontal))
 
 
 @functools.lru_cache(maxsize=8)
@@ -135,14 +182,27 @@ def prepare_transitions(params, config):
 
     A live node calls this at start so that no deck-sample callback waits for a first-use
     factorization while the telescope ramps up or down; wind speeds are still met on use.
+    The result is kept on disk (:func:`disk_cached`): a restart takes it from there.
     """
     vertical, horizontal = plane_systems(params, config)
-    mid = (vertical.slot.shape[1] - 1) // 2
-    for plane in (vertical, horizontal):
-        for index in range(len(plane.planes)):
-            for level in range(-mid, mid + 1):
-                if plane.slot[index, level + mid, 0] < 0:
-                    plane.add_transition(index, level, 0, 0.0)  # wind level 0: no damping
+
+    def factorize():
+        mid = (vertical.slot.shape[1] - 1) // 2
+        for plane in (vertical, horizontal):
+            for index in range(len(plane.planes)):
+                for level in range(-mid, mid + 1):
+                    if plane.slot[index, level + mid, 0] < 0:
+                        plane.add_transition(index, level, 0, 0.0)  # wind level 0: none
+        return [(p.slot.copy(), p.A[:p.count].copy(), p.B[:p.count].copy())
+                for p in (vertical, horizontal)]
+    if vertical.count or horizontal.count:  # filed in this process already: just complete
+        factorize()
+        return
+    for plane, (slot, A, B) in zip((vertical, horizontal),
+                                   disk_cached('transitions', (params, config), factorize)):
+        if plane.count == 0:
+            plane.slot[:], plane.count = slot, A.shape[0]
+            plane.A, plane.B = A, B
 
 
 def plane_tables(system, grid_tables, inertia):

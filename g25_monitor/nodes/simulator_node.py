@@ -27,7 +27,7 @@ from g25_dynamics.transitions import prepare_transitions
 from g25_io import contract
 from g25_io.params_file import load_params
 from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
-                                     spin, stamp_ns)
+                                     qos_overridable, spin, stamp_ns)
 
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
 """Edges of the deck callback time histogram since start (ms): 1 us to 10 s, 4 % per bin."""
@@ -95,6 +95,9 @@ PARAMETERS = {
     'reject_log_period_s': (5.0, 'at most one log line per this many seconds about refused '
                             'messages (the counters count them all)', (0.0, 3600.0)),
 }
+RUNTIME_PARAMETERS = frozenset({'deck_stale_s', 'joint_stale_s', 'diagnostics_period_s',
+                                'reject_log_period_s'})
+"""Parameters that take effect at once when set while the node runs; the others are read-only."""
 if not set(CONFIG_FIELDS) <= set(PARAMETERS):
     raise ImportError('SimulatorConfig fields without a parameter: '
                       f'{sorted(set(CONFIG_FIELDS) - set(PARAMETERS))}')
@@ -135,6 +138,18 @@ def wind_row(msg):
     return inputs.wind_row(_vector(msg.vector))
 
 
+def warm_up(params, config):
+    """Run each compiled path of the stream rule once on a stream of its own: a joint
+    command, wind and deck samples (the first call of a numba function compiles it or
+    loads it from its cache)."""
+    stream = GangwayStream(params, config, {})
+    stream.push([kernel.JOINTS, kernel.WIND], [0, 0],
+                [inputs.joint_command_row({'luff': 0.0}), inputs.wind_row([0.0, 0.0, 0.0])])
+    for stamp in (0, 5_000_000):
+        stream.push([kernel.DECK], [stamp], [inputs.deck_row([0.0, 0.0, 9.81], [0.0] * 3)],
+                    clock_ns=stamp)
+
+
 class SampleGaps:
     """Deck samples lost on the way (DDS drops a best-effort sample when a queue is full),
     inferred from the stamp intervals: an interval of k nominal periods (the median of the
@@ -161,9 +176,10 @@ class SimulatorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('simulator_node', **kwargs)
-        p = declare_parameters(self, {'params_file': PARAMETERS['params_file']})
+        p = declare_parameters(self, {'params_file': PARAMETERS['params_file']},
+                               check_unknown=False)
         params = load_params(p['params_file'] or None)
-        p.update(declare_parameters(self, declared_table(params)))
+        p.update(declare_parameters(self, declared_table(params), dynamic=RUNTIME_PARAMETERS))
         self.p = p
         config = SimulatorConfig(**{field: p[name] for name, field in CONFIG_FIELDS.items()})
         rate = p['output_rate_hz']
@@ -175,8 +191,14 @@ class SimulatorNode(Node):
              'telescope': p['initial_telescope_m']},
             constant_wind=(p['wind_x_m_s'], p['wind_y_m_s'], p['wind_z_m_s']),
             max_gap_s=p['max_gap_s'], max_future_s=p['max_future_s'])
-        # Every telescope-speed transition now, so that no deck callback waits for one.
+        # Before any subscription exists, so that no input waits or is lost meanwhile: every
+        # telescope-speed transition (from the disk cache after the first start) and the
+        # compiled code (numba's cache after the first start after an install).
+        started = time.monotonic()
         prepare_transitions(params, config)
+        warm_up(params, config)
+        self.get_logger().info(f'ready in {time.monotonic() - started:.2f} s: subscribing to '
+                               'the inputs')
         self.response = None
         """The latest response (every deck sample, published or not)."""
         self.errors, self.window_errors, self.last_error = 0, 0, None
@@ -200,11 +222,14 @@ class SimulatorNode(Node):
         self.inputs = {
             contract.JOINT_COMMANDS.name: self.create_subscription(
                 JointState, contract.JOINT_COMMANDS.name, self.on_joints,
-                qos_profile(contract.JOINT_COMMANDS.qos)),
+                qos_profile(contract.JOINT_COMMANDS.qos),
+                qos_overriding_options=qos_overridable()),
             contract.WIND.name: self.create_subscription(
-                Vector3Stamped, contract.WIND.name, self.on_wind, qos_profile(contract.WIND.qos)),
+                Vector3Stamped, contract.WIND.name, self.on_wind, qos_profile(contract.WIND.qos),
+                qos_overriding_options=qos_overridable()),
             contract.DECK_IMU.name: self.create_subscription(
-                Imu, contract.DECK_IMU.name, self.on_imu, qos_profile(contract.DECK_IMU.qos)),
+                Imu, contract.DECK_IMU.name, self.on_imu, qos_profile(contract.DECK_IMU.qos),
+                qos_overriding_options=qos_overridable()),
         }
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
