@@ -8,11 +8,13 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    whole with one reason; deck samples must come after the last accepted deck stamp (a
    repeated deck stamp is refused as ``stamp_backwards``), joint commands and wind not
    before their own last accepted stamp. A refused input changes nothing.
-2. *Order*: a joint command or wind sample takes effect at its stamp: it is held until the
-   first deck sample that arrives after it and is stamped at or after it, and applied just
-   before that sample (at equal stamps: joint commands, then wind, then in arrival order).
-   One that arrives after the deck has passed its stamp is applied before the next deck
-   sample.
+2. *Order*: a deck sample is applied once an input stamped ``reorder_window_s`` after it
+   has arrived (0: at once; :meth:`GangwayStream.flush` applies the rest). A joint command or
+   wind sample takes effect at its stamp: it is held, and applied just before the first deck
+   sample stamped at or after it that is applied after its arrival (at equal stamps: joint
+   commands, then wind, then in arrival order). So inputs that arrive late by less than the
+   window still apply in stamp order; one that arrives after the deck has passed its stamp is
+   applied before the next deck sample and counted ``late``.
 3. *Records*: a deck sample more than ``max_gap_s`` after the previous accepted one starts a
    new record, as does the first: the dynamics restart from the static equilibrium at the
    pose commanded so far (the joints at their targets, the wind and efforts in force), on a
@@ -26,12 +28,14 @@ import numpy as np
 from g25_dynamics import inputs, kernel
 from g25_dynamics.simulator import Simulator
 
-PushResult = namedtuple('PushResult', ['codes', 'columns', 'stamp_ns', 'outputs',
+PushResult = namedtuple('PushResult', ['codes', 'columns', 'late', 'stamp_ns', 'outputs',
                                        'record_start'])
-"""What :meth:`GangwayStream.push` did: per input row the reason code (0 applied, else
-``inputs.REASONS[code - 1]``) and the column at fault; per accepted deck sample its stamp
-(int ns), its outputs (m, 9) (:meth:`g25_dynamics.simulator.Response.of`) and whether it
-started a record."""
+"""What :meth:`GangwayStream.push` did: per input row the reason code (0 accepted, else
+``inputs.REASONS[code - 1]``), the column at fault and whether it came late (after the deck
+passed its stamp); per deck sample applied its stamp (int ns), its outputs (m, 9)
+(:meth:`g25_dynamics.simulator.Response.of`) and whether it started a record."""
+
+_NONE = np.iinfo(np.int64).min
 
 class GangwayStream:
     """One gangway's inputs under the stream rule.
@@ -48,14 +52,24 @@ class GangwayStream:
         A longer interval between accepted deck samples ends a record (s).
     max_future_s : float
         An input stamped this much after the clock given with it is refused (s).
+    reorder_window_s : float
+        A deck sample waits for an input stamped this much later before it is applied (s).
     """
 
     def __init__(self, params, config, initial_joints, constant_wind=(0.0, 0.0, 0.0),
-                 max_gap_s=5.0, max_future_s=5.0):
+                 max_gap_s=5.0, max_future_s=5.0, reorder_window_s=0.0):
         self.params, self.config = params, config
         self.bounds = inputs.input_bounds(params)
         self.max_gap_ns = int(round(max_gap_s * 1e9))
         self.max_future_ns = int(round(max_future_s * 1e9))
+        self.window_ns = int(round(reorder_window_s * 1e9))
+        self.newest_ns = _NONE
+        """The latest stamp accepted of any input (int ns)."""
+        self.applied_ns = _NONE
+        """Stamp of the last deck sample applied (int ns)."""
+        self._waiting = (np.zeros(0, np.int64), np.zeros((0, kernel.ROW)), np.zeros(0, bool))
+        """Admitted deck samples not yet applied (the reorder window): stamp, row, whether
+        it starts a record."""
         self.last_ns = inputs.last_stamps()
         """Last accepted stamp (int ns) per input kind."""
         self.simulator = Simulator(params, config, initial_joints, wind=constant_wind)
@@ -67,6 +81,11 @@ class GangwayStream:
                       np.zeros((0, kernel.ROW)))
         """Admitted joint commands and wind samples not yet applied: arrival sequence (< 0,
         before the next push), stamp (ns), kind, row."""
+
+    @property
+    def waiting(self):
+        """Deck samples admitted and not yet applied (the reorder window)."""
+        return int(self._waiting[0].size)
 
     @property
     def started(self):
@@ -104,43 +123,83 @@ class GangwayStream:
                          self.bounds.joint_low, self.bounds.joint_high, fresh_codes,
                          fresh_columns, None if latest is None else latest[fresh])
             codes[fresh], columns[fresh] = fresh_codes, fresh_columns
-        if (kinds.size == 1 and codes[0] == 0 and kinds[0] == kernel.DECK and self.started
-                and not self._held[0].size
+        accepted = codes == 0
+        if (kinds.size == 1 and accepted[0] and kinds[0] == kernel.DECK and self.started
+                and not self.window_ns and not self._held[0].size
                 and stamps_ns[0] - previous_deck_ns <= self.max_gap_ns):
-            # One deck sample, nothing held, no gap: the rule's order is the sample alone.
+            # One deck sample, nothing held or waiting: the rule's order is the sample alone.
+            self.newest_ns = self.applied_ns = max(self.newest_ns, int(stamps_ns[0]))
             t = (stamps_ns - self.origin_ns) * 1e-9
-            return PushResult(codes, columns, stamps_ns, self.simulator.run_rows(
-                t, kinds, rows), np.zeros(1, bool))
+            return PushResult(codes, columns, np.zeros(1, bool), stamps_ns,
+                              self.simulator.run_rows(t, kinds, rows), np.zeros(1, bool))
+        return self._apply(kinds, stamps_ns, rows, codes, columns, previous_deck_ns)
+
+    def flush(self):
+        """Apply every deck sample still waiting in the reorder window (the end of a bag, a
+        node's input gone quiet); returns the :class:`PushResult` of no input rows."""
+        empty = np.zeros(0, np.int64)
+        return self._apply(empty, empty, np.zeros((0, kernel.ROW)), empty, empty,
+                           self.last_ns[kernel.DECK], flush=True)
+
+    def _apply(self, kinds, stamps_ns, rows, codes, columns, previous_deck_ns, flush=False):
+        """Rules 2 and 3 for admitted rows (``codes`` 0) in arrival order 0..n-1."""
+        n = kinds.size
         accepted = codes == 0
         decks = np.flatnonzero(accepted & (kinds == kernel.DECK))
         others = np.flatnonzero(accepted & (kinds != kernel.DECK))
-        seq, held_stamps, held_kinds, held_rows = self._held
+        # Deck samples: the waiting ones (arrived before: position -1) then the new ones.
+        wait_ns, wait_rows, wait_start = self._waiting
+        new_ns = stamps_ns[decks]
+        starts = np.diff(new_ns, prepend=previous_deck_ns) > self.max_gap_ns
+        if decks.size and (not self.started and not wait_ns.size
+                           or previous_deck_ns == _NONE):
+            starts[0] = True
+        deck_ns = np.concatenate([wait_ns, new_ns])
+        deck_rows = np.concatenate([wait_rows, rows[decks]])
+        deck_start = np.concatenate([wait_start, starts])
+        arrived = np.concatenate([np.full(wait_ns.size, -1), decks])
+        # The newest stamp after each arrival; a deck sample is applied at the first arrival
+        # that brings an input stamped a window after it (both increase along the arrivals).
+        newest = np.maximum.accumulate(np.concatenate(
+            [[self.newest_ns], np.where(accepted, stamps_ns, _NONE)]))[1:]
+        due = np.maximum(arrived, np.searchsorted(newest, deck_ns + self.window_ns))
+        if flush:
+            due[:] = 0
+        applied = due < max(n, 1)
+        self._waiting = (deck_ns[~applied], deck_rows[~applied], deck_start[~applied])
+        if n:
+            self.newest_ns = max(self.newest_ns, int(newest[-1]))
+        run_ns, run_due = deck_ns[applied], due[applied]
+        # Joint commands and wind: released before the first deck sample applied after
+        # their arrival and stamped at or after them (both sets are suffixes of the run).
+        seq, held_ns, held_kinds, held_rows = self._held
         seq = np.concatenate([seq, others])
-        held_stamps = np.concatenate([held_stamps, stamps_ns[others]])
+        held_ns = np.concatenate([held_ns, stamps_ns[others]])
         held_kinds = np.concatenate([held_kinds, kinds[others]])
         held_rows = np.concatenate([held_rows, rows[others]])
-        deck_ns = stamps_ns[decks]
-        # Rule 2: released before the first deck sample arriving after it and stamped at
-        # or after it (accepted deck stamps increase, so both sets are suffixes).
-        release = np.maximum(np.searchsorted(decks, seq, side='right'),
-                             np.searchsorted(deck_ns, held_stamps, side='left'))
-        keep = release >= decks.size
-        self._held = (seq[keep] - kinds.size, held_stamps[keep], held_kinds[keep],
-                      held_rows[keep])
-        record_start = np.diff(deck_ns, prepend=deck_ns[:1]) > self.max_gap_ns
-        if decks.size:
-            record_start[0] = not self.started or deck_ns[0] - previous_deck_ns > self.max_gap_ns
+        release = np.maximum(np.searchsorted(run_due, seq, side='left'),
+                             np.searchsorted(run_ns, held_ns, side='left'))
+        # Late: the deck had already passed its stamp when it arrived.
+        before = np.searchsorted(run_due, others, side='left')
+        passed = np.concatenate([[self.applied_ns], run_ns])[before]
+        late = np.zeros(n, bool)
+        late[others] = stamps_ns[others] <= passed
+        keep = release >= run_ns.size
+        self._held = (seq[keep] - n, held_ns[keep], held_kinds[keep], held_rows[keep])
         go = ~keep
-        kind = np.concatenate([held_kinds[go], np.full(decks.size, kernel.DECK)])
-        stamp = np.concatenate([held_stamps[go], deck_ns])
-        group = np.concatenate([release[go], np.arange(decks.size)])
-        arrival = np.concatenate([seq[go], decks])
+        kind = np.concatenate([held_kinds[go], np.full(run_ns.size, kernel.DECK)])
+        stamp = np.concatenate([held_ns[go], run_ns])
+        group = np.concatenate([release[go], np.arange(run_ns.size)])
+        arrival = np.concatenate([seq[go], run_due])
         # Per deck sample: the inputs it releases by stamp, joints before wind, by arrival;
         # then the deck sample itself.
         order = np.lexsort((arrival, kind == kernel.WIND, stamp, kind == kernel.DECK, group))
         outputs = self._run(kind[order], stamp[order],
-                            np.concatenate([held_rows[go], rows[decks]])[order], record_start)
-        return PushResult(codes, columns, deck_ns, outputs, record_start)
+                            np.concatenate([held_rows[go], deck_rows[applied]])[order],
+                            deck_start[applied])
+        if run_ns.size:
+            self.applied_ns = int(run_ns[-1])
+        return PushResult(codes, columns, late, run_ns, outputs, deck_start[applied])
 
     def _run(self, kinds, stamps_ns, rows, record_start):
         """Apply ordered rows record by record, restarting the simulator where one starts;

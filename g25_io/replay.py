@@ -135,6 +135,9 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
             data.warnings += refusal_warnings(part.paths[0], kinds, stamp_ns, rows,
                                               np.concatenate(codes), np.concatenate(columns),
                                               index)
+        rest = stream.flush()  # what a reorder window still holds at the end
+        stamps.append(rest.stamp_ns)
+        outputs.append(rest.outputs)
     stamps = np.concatenate(stamps)
     if not stamps.size:
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'

@@ -69,7 +69,9 @@ def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
         def counters():
             statuses = harness.statuses('/simulator_node')
             return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
-        wait_until(lambda: counters().get(f'{JOINTS} received') == '3', 10.0, 'diagnostics')
+        # The last command applies once its deck sample leaves the reorder window.
+        wait_until(lambda: counters().get('model joint telescope held') == '17', 10.0,
+                   'diagnostics after the last command')
         values = counters()
         assert values[f'{DECK} rejected not_finite'] == '1'
         assert values[f'{DECK} rejected stamp_future'] == '1'

@@ -62,26 +62,30 @@ def messages():
     return sorted(out, key=lambda m: m[2])
 
 
-def per_message(messages, shift_ns=0):
+def per_message(messages, shift_ns=0, reorder_window_s=0.0):
     """The simulator node's path, without DDS: each message converted by the node's own
     converters and pushed alone, in the order it arrived (log time; at equal log times joint
-    commands, wind, deck samples)."""
+    commands, wind, deck samples), the rest of the reorder window flushed at the end."""
     convert = {'deck/imu': (kernel.DECK, simulator_node.imu_row),
                'gangway/joint_commands': (kernel.JOINTS, simulator_node.joint_row),
                'wind': (kernel.WIND, simulator_node.wind_row)}
     rank = {kernel.JOINTS: 0, kernel.WIND: 1, kernel.DECK: 2}
     arrivals = sorted(messages, key=lambda m: (m[2], rank[convert[m[0].lstrip('/')][0]]))
-    stream = GangwayStream(PARAMS, CONFIG, POSE)
-    stamps, outputs, codes = [], [], []
+    stream = GangwayStream(PARAMS, CONFIG, POSE, reorder_window_s=reorder_window_s)
+    stamps, outputs, codes, late = [], [], [], []
     for topic, msgtype, _, raw in arrivals:
         kind, row_of = convert[topic.lstrip('/')]
         msg = TYPESTORE.deserialize_cdr(raw, msgtype)
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec + shift_ns
         result = stream.push([kind], [stamp], [row_of(msg)])
         codes.append(result.codes[0])
+        late.append(result.late[0])
         stamps.append(result.stamp_ns)
         outputs.append(result.outputs)
-    return np.concatenate(stamps), np.concatenate(outputs), np.array(codes), stream
+    rest = stream.flush()
+    stream.late = sum(late)
+    return (np.concatenate(stamps + [rest.stamp_ns]), np.concatenate(outputs + [rest.outputs]),
+            np.array(codes), stream)
 
 
 def test_the_node_path_and_the_replay_give_identical_outputs(messages, tmp_path):
@@ -101,6 +105,29 @@ def test_the_node_path_and_the_replay_give_identical_outputs(messages, tmp_path)
         and not GAP_S[0] <= k / 200 < GAP_S[1])
     assert record.records == stream.records == 2
     assert any('stamp_backwards' in w or 'not after' in w for w in record.bag.warnings)
+
+
+def late_arrivals(messages, delay_ns):
+    """``messages`` with every joint command and wind sample logged ``delay_ns`` after its
+    stamp: behind the deck samples stamped after it (less than a joint period, so that each
+    still comes after the one before it)."""
+    return sorted(((topic, msgtype, log + (delay_ns if topic != '/deck/imu' else 0), raw)
+                   for topic, msgtype, log, raw in messages), key=lambda m: m[2])
+
+
+def test_the_reorder_window_puts_late_inputs_in_stamp_order(messages):
+    """Joint commands and wind arriving 40 ms late, behind 8 deck samples: with the 0.2 s
+    window the outputs are those of the stamp order (the replay's), none counted late;
+    without a window or with 0.02 s they come out otherwise and are counted late."""
+    in_order, expected, _, _ = per_message(messages)
+    late = late_arrivals(messages, 40_000_000)
+    stamps, outputs, _, stream = per_message(late, reorder_window_s=0.2)
+    np.testing.assert_array_equal(stamps, in_order)
+    np.testing.assert_array_equal(outputs, expected)
+    assert stream.late == 0
+    for window in (0.0, 0.02):
+        _, outputs, _, stream = per_message(late, reorder_window_s=window)
+        assert stream.late > 100 and not np.array_equal(outputs, expected)
 
 
 def test_batches_of_any_size_give_the_same_outputs(messages):

@@ -56,6 +56,9 @@ PARAMETERS = {
                    (-60.0, 60.0)),
     'wind_z_m_s': (0.0, 'constant wind in deck z (m/s) until a wind message arrives',
                    (-60.0, 60.0)),
+    'reorder_window_s': (0.2, 'deck samples wait this much stamp time for late joint commands '
+                         'and wind, so that those apply in stamp order (s); outputs come that '
+                         'much later', (0.0, 10.0)),
     'max_future_s': (5.0, 'an input stamped more than this after the node clock (ROS time, s) '
                      'is refused as stamp_future', (0.01, 86400.0)),
     'max_gap_s': (5.0, 'a longer interval between deck samples (stamp time, s) ends a record: '
@@ -190,7 +193,8 @@ class SimulatorNode(Node):
             {'luff': p['initial_luff_rad'], 'slew': p['initial_slew_rad'],
              'telescope': p['initial_telescope_m']},
             constant_wind=(p['wind_x_m_s'], p['wind_y_m_s'], p['wind_z_m_s']),
-            max_gap_s=p['max_gap_s'], max_future_s=p['max_future_s'])
+            max_gap_s=p['max_gap_s'], max_future_s=p['max_future_s'],
+            reorder_window_s=p['reorder_window_s'])
         # Before any subscription exists, so that no input waits or is lost meanwhile: every
         # telescope-speed transition (from the disk cache after the first start) and the
         # compiled code (numba's cache after the first start after an install).
@@ -203,6 +207,8 @@ class SimulatorNode(Node):
         """The latest response (every deck sample, published or not)."""
         self.errors, self.window_errors, self.last_error = 0, 0, None
         self.deck_period = SampleGaps()
+        self.late = {t.name: 0 for t in contract.INPUTS}
+        """Inputs applied late: after the deck had passed their stamp."""
         self.tip_pub = self.create_publisher(Vector3Stamped, contract.TIP_DEFLECTION.name,
                                              qos_profile(contract.TIP_DEFLECTION.qos))
         self.stress_pub = self.create_publisher(Vector3Stamped, contract.BASE_STRESS.name,
@@ -231,8 +237,10 @@ class SimulatorNode(Node):
                 Imu, contract.DECK_IMU.name, self.on_imu, qos_profile(contract.DECK_IMU.qos),
                 qos_overriding_options=qos_overridable()),
         }
-        self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics, clock=steady)
+        if self.stream.window_ns:
+            self.create_timer(0.1, self.flush_if_quiet, clock=steady)
 
     def _push(self, topic, kind, msg, row_of):
         """Count a message and push it through the stream rule; the push's result, or None
@@ -242,6 +250,7 @@ class SimulatorNode(Node):
         stats.window += 1
         stats.last_receipt = self._steady()
         stamp = stamp_ns(msg.header.stamp)
+        previous = self.stream.last_ns[kind]
         # ROS time 0 is no clock yet (sim time before the first /clock): no future check.
         clock = self.get_clock().now().nanoseconds or None
         try:
@@ -255,9 +264,42 @@ class SimulatorNode(Node):
             stats.window_rejected += 1
             self.get_logger().warning(f'refused a message on {topic} ({exc.reason}): {exc}',
                                       throttle_duration_sec=self.p['reject_log_period_s'])
-            return None
+            return
         stats.last_stamp = msg.header.stamp
-        return result
+        self.late[topic] += int(result.late[0])
+        if kind == kernel.DECK and 0 < stamp - previous <= self.stream.max_gap_ns:
+            self.deck_period.add(stamp - previous)
+        self._publish(result)
+
+    def _publish(self, result):
+        """Publish the outputs of the deck samples a push applied, each with its stamp."""
+        for stamp, row in zip(result.stamp_ns.tolist(), result.outputs):
+            if not np.isfinite(row).all():
+                raise FloatingPointError(f'outputs at stamp {stamp} ns are not finite: withheld')
+            self.response = Response.of(stamp * 1e-9, row)
+            if (self._last_output_ns is not None
+                    and stamp - self._last_output_ns < self.output_period_ns):
+                continue
+            self._last_output_ns = stamp
+            tip, stress = self._tip, self._stress
+            tip.header.stamp.sec, tip.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            stress.header.stamp = tip.header.stamp
+            tip.vector.x, tip.vector.z = row[0], row[1]
+            stress.vector.x, stress.vector.z = row[3], row[6]
+            self.tip_pub.publish(tip)
+            self.stress_pub.publish(stress)
+            self.outputs += 1
+
+    def flush_if_quiet(self):
+        """Apply the deck samples waiting in the reorder window once the deck input has been
+        quiet for two windows of wall time (the end of a stream: nothing later will come)."""
+        receipt = self.stats[contract.DECK_IMU.name].last_receipt
+        if (self.stream.window_ns and self.stream.waiting and receipt is not None
+                and self._steady() - receipt > 2e-9 * self.stream.window_ns):
+            try:
+                self._publish(self.stream.flush())
+            except Exception as exc:  # noqa: BLE001
+                self._failed('reorder window flush', exc)
 
     def _failed(self, what, exc):
         """An exception in a callback: counted and reported as ERROR, never the end of the
@@ -282,31 +324,11 @@ class SimulatorNode(Node):
     def on_imu(self, msg):
         start = time.perf_counter()
         try:
-            self._deck_sample(msg)
+            self._push(contract.DECK_IMU.name, kernel.DECK, msg, imu_row)
         except Exception as exc:  # noqa: BLE001
             self._failed(contract.DECK_IMU.name, exc)
         self.callback_times.append(time.perf_counter() - start)
 
-    def _deck_sample(self, msg):
-        previous = self.stream.last_ns[kernel.DECK]
-        result = self._push(contract.DECK_IMU.name, kernel.DECK, msg, imu_row)
-        if result is not None and result.stamp_ns.size:
-            stamp, row = int(result.stamp_ns[-1]), result.outputs[-1]
-            if not result.record_start[-1]:
-                self.deck_period.add(stamp - previous)
-            if not np.isfinite(row).all():
-                raise FloatingPointError(f'outputs at stamp {stamp} ns are not finite: withheld')
-            self.response = Response.of(stamp * 1e-9, row)
-            if (self._last_output_ns is None
-                    or stamp - self._last_output_ns >= self.output_period_ns):
-                self._last_output_ns = stamp
-                tip, stress = self._tip, self._stress
-                tip.header.stamp = stress.header.stamp = msg.header.stamp
-                tip.vector.x, tip.vector.z = row[0], row[1]
-                stress.vector.x, stress.vector.z = row[3], row[6]
-                self.tip_pub.publish(tip)
-                self.stress_pub.publish(stress)
-                self.outputs += 1
 
     def publish_diagnostics(self):
         now = self._steady()
@@ -339,6 +361,7 @@ class SimulatorNode(Node):
         sim = self.stream.simulator
         values.append(('outputs published', str(self.outputs)))
         values.append(('deck/imu inferred dropped', str(self.deck_period.dropped)))
+        values += [(f'{topic} late', str(n)) for topic, n in self.late.items()]
         values.append(('callback errors', str(self.errors)))
         if self.last_error:
             values.append(('last callback error', self.last_error))
