@@ -1,7 +1,10 @@
 # Parameters of the g25_monitor nodes (ROS 2 params file: --ros-args --params-file).
 # The values are the defaults the nodes declare; each line says what it is. A value set
 # otherwise on purpose says so in its comment: 'override: why' (test_node_parameters.py).
-simulator_node:
+# The keys /**/simulator_node and /**/fatigue_node apply under any namespace (-r __ns:=/NS,
+# launch namespace:=NS). Parameters marked "run time" in docs/INTERFACE.md section 7 can be
+# set while a node runs (ros2 param set); all others are read-only.
+/**/simulator_node:
   ros__parameters:
     params_file: ''  # gangway parameter file (schema of config/g25.yaml); empty: the bundled config/g25.yaml
     initial_luff_rad: 0.0  # [-0.4363, 0.4363] luff angle held before the first joint command (rad, + raises the tip)
@@ -10,6 +13,7 @@ simulator_node:
     wind_x_m_s: 0.0  # [-60, 60] constant wind in deck x (m/s) until a wind message arrives
     wind_y_m_s: 0.0  # [-60, 60] constant wind in deck y (m/s) until a wind message arrives
     wind_z_m_s: 0.0  # [-60, 60] constant wind in deck z (m/s) until a wind message arrives
+    reorder_window_s: 0.2  # [0, 10] deck samples wait this much stamp time for late joint commands and wind, so that those apply in stamp order (s); outputs come that much later
     max_future_s: 5.0  # [0.01, 86400] an input stamped more than this after the node clock (ROS time, s) is refused as stamp_future
     max_gap_s: 5.0  # [0.01, 3600] a longer interval between deck samples (stamp time, s) ends a record: the dynamics restart from rest at the pose commanded
     output_rate_hz: 0.0  # [0, 1000] rate of tip deflection and base stress in stamp time (Hz); 0: one output per deck sample
@@ -31,9 +35,9 @@ simulator_node:
     joint_stale_s: 2.0  # [0.01, 86400] joint commands older than this (s, wall time), or none yet, raise a diagnostics warning
     diagnostics_period_s: 1.0  # [0.1, 60] period of /diagnostics (s, wall time)
     reject_log_period_s: 5.0  # [0, 3600] at most one log line per this many seconds about refused messages (the counters count them all)
-fatigue_node:
+/**/fatigue_node:
   ros__parameters:
-    state_path: '~/.local/state/g25_monitor/fatigue_state.json'  # fatigue state file: resumed at start, saved every checkpoint_interval_s and on shutdown
+    state_path: ''  # fatigue state file: resumed at start, saved every checkpoint_interval_s, on shutdown and on ~/save_state; empty: ~/.local/state/g25_monitor/<node's fully qualified name, '/' as '.'>/fatigue_state.json
     checkpoint_interval_s: 10.0  # [0.1, 86400] stamp time between state saves (s); a kill loses at most this much accumulation
     start_new_state: false  # operator acknowledgement: begin a new state when the state file is corrupt, mismatched or was moved aside (the old file is kept)
     sn_curve: 'B1'  # S-N curve: 'B1'...'W3' with ':air', ':seawater-cp' or ':free-corrosion', or 'm=4,log_a=15.117'
@@ -41,13 +45,14 @@ fatigue_node:
     design_fatigue_factor: 1.0  # [1, 10] DFF on the damage (D = 1 is the design limit)
     thickness_m: 0.025  # [0.001, 0.5] plate thickness for the RP-C203 thickness correction (m)
     hysteresis_pa: 0.0  # [0, 1e+08] rainflow reversal gate (Pa): smaller reversals are not counted
+    max_gap_s: 5.0  # [0.01, 3600] a longer interval between base-stress samples (stamp time, s) is a gap, not covered time (as the simulator's max_gap_s)
     damage_per_operational_cycle: 0.0  # [0, 1] damage of one operational cycle (g25 simulate operational-cycle); 0: remaining operational cycles not reported
     publish_period_s: 1.0  # [0.01, 1] period of damage and remaining life (s, wall time)
     diagnostics_period_s: 1.0  # [0.1, 60] period of /diagnostics (s, wall time)
     base_stress_stale_s: 2.0  # [0.01, 3600] base stress older than this (s, wall time) raises a diagnostics warning
     reject_log_period_s: 5.0  # [0, 3600] at most one log line per this many seconds about refused samples
     log_enabled: true  # write the MCAP log
-    log_dir: '~/.local/state/g25_monitor/logs'  # folder of the MCAP log bags, one per start
+    log_dir: ''  # folder of the MCAP log bags, one per start; empty: logs/ beside the default state file
     log_max_file_bytes: 536870912  # [1.04858e+06, 6.87195e+10] start a new file of the bag past this size
     log_max_file_duration_s: 3600.0  # [1, 604800] start a new file of the bag after this much log time (s)
     log_chunk_bytes: 65536  # [4096, 1.67772e+07] MCAP chunk size: a chunk is closed once it passes this

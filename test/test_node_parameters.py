@@ -3,7 +3,8 @@
 Each default is declared once: the simulator's numerical options in ``SimulatorConfig``, the
 joint ranges in the gangway parameter file, the rest in the node's ``PARAMETERS`` table.
 ``config/monitor.yaml`` lists every declared parameter at its default; a value that differs
-must say so on its line (a comment with ``override:`` and the reason).
+must say so on its line (a comment with ``override:`` and the reason). Its node keys are
+``/**/simulator_node`` and ``/**/fatigue_node``, so that the file applies under any namespace.
 """
 import dataclasses
 from pathlib import Path
@@ -18,22 +19,24 @@ from g25_monitor.nodes import fatigue_node, simulator_node
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 TABLES = {'simulator_node': simulator_node.PARAMETERS, 'fatigue_node': fatigue_node.PARAMETERS}
+KEYS = {f'/**/{node}': node for node in TABLES}
+"""The node keys of config/monitor.yaml: any namespace, the node's name."""
 
 
 def monitor_yaml():
-    """``{node: {name: (value, comment)}}`` of config/monitor.yaml."""
+    """``{node: {name: (value, comment)}}`` of config/monitor.yaml (its keys are KEYS)."""
     text = (CONFIG / 'monitor.yaml').read_text()
     comments, node = {}, None
     for line in text.splitlines():
-        if match := re.match(r'(\w+):\s*$', line):
+        if match := re.match(r'(\S+):\s*$', line):
             node = match.group(1)
         elif match := re.match(r'\s{4}(\w+):.*?(?:#\s*(.*))?$', line):
             comments.setdefault(node, {})[match.group(1)] = match.group(2) or ''
     values = yaml.safe_load(text)
-    assert set(values) == set(comments) == set(TABLES)
-    return {node: {name: (value, comments[node][name])
-                   for name, value in values[node]['ros__parameters'].items()}
-            for node in values}
+    assert set(values) == set(comments) == set(KEYS), 'node keys: /**/NODE'
+    return {KEYS[key]: {name: (value, comments[key][name])
+                        for name, value in values[key]['ros__parameters'].items()}
+            for key in values}
 
 
 @pytest.mark.parametrize('node', sorted(TABLES))

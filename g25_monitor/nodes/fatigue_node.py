@@ -92,6 +92,11 @@ PARAMETERS = {
 }
 
 
+RUNTIME_PARAMETERS = frozenset({'publish_period_s', 'diagnostics_period_s', 'base_stress_stale_s',
+                                'reject_log_period_s', 'damage_per_operational_cycle'})
+"""Parameters that take effect at once when set while the node runs; the others are read-only."""
+
+
 class FatiguePipeline:
     """Accumulate admitted base-stress samples, then checkpoint when due.
 
@@ -134,7 +139,7 @@ class FatigueNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('fatigue_node', **kwargs)
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, PARAMETERS, dynamic=RUNTIME_PARAMETERS)
         self.p = p
         self.curve = parse_sn_curve(
             p['sn_curve'], thickness_m=p['thickness_m'],
