@@ -6,6 +6,13 @@ vertical). Each hot spot has its own streaming rainflow counter (ASTM E1049-85 5
 damage D = sum(n_i / N_i) (thesis eq. 5.4) on the chosen S-N curve; the governing hot spot is
 the one with the most damage. Damage counts closed cycles only; the open residue is reported
 apart (:attr:`MinerAccumulator.residue_damage`) and carried on.
+
+Coverage: the stamp time from the first to the last sample is either covered or a gap. A gap
+is an interval between consecutive samples longer than ``max_gap_s`` (the samples stopped),
+or the interval from the last sample of a restored state to the first sample pushed after it
+(the process was down, and samples after its last checkpoint were lost). Nothing was counted
+in a gap, so it is not calm either: the damage rate, and with it the remaining life, is taken
+over the covered time only.
 """
 import math
 
@@ -19,6 +26,9 @@ HOT_SPOTS = ('+x+z', '+x-z', '-x+z', '-x-z')
 _SIGNS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
 SECONDS_PER_YEAR = 365.25 * 86400.0
 """Julian year (s), the year of the remaining life."""
+GAPS_KEPT = 100
+"""Most recent gaps kept by their stamps (all are in ``gap_s`` and ``gap_count``): an
+always-on node with a flaky input must not grow its state file without bound."""
 
 
 def hot_spot_stresses(sigma_x_pa, sigma_z_pa):
@@ -56,10 +66,16 @@ class MinerAccumulator:
         S-N curve with its SCF, thickness correction and DFF.
     hysteresis_pa : float
         Rainflow reversal gate (Pa), see :class:`~g25_fatigue.rainflow.StreamingRainflow`.
+    max_gap_s : float
+        A longer interval between samples (s) is a gap, not covered time (the simulator's
+        ``max_gap_s``: a longer one also ends its record).
     """
 
-    def __init__(self, curve, hysteresis_pa=0.0):
+    def __init__(self, curve, hysteresis_pa=0.0, max_gap_s=5.0):
+        if not max_gap_s > 0:
+            raise ValueError(f'max_gap_s must be > 0 s, got {max_gap_s}')
         self.curve = curve
+        self.max_gap_s = float(max_gap_s)
         self._counters = [StreamingRainflow(hysteresis_pa) for _ in HOT_SPOTS]
         self._damage = np.zeros(len(HOT_SPOTS))
         self._cycles = np.zeros(len(HOT_SPOTS))
@@ -69,6 +85,13 @@ class MinerAccumulator:
         """Time of the first sample (s), None before any."""
         self.last_time_s = None
         """Time of the last sample (s), None before any."""
+        self.gap_s = 0.0
+        """Stamp time in gaps (s), see the module docstring."""
+        self.gap_count = 0
+        self.gaps = []
+        """The last :data:`GAPS_KEPT` gaps as ``[from_s, to_s]``."""
+        self._resumed = False
+        """Restored from a state: the interval to the next sample is a gap (downtime)."""
 
     @property
     def hysteresis_pa(self):
@@ -110,6 +133,16 @@ class MinerAccumulator:
             corners = hot_spot_stresses(sigma_x, sigma_z)
         if not np.all(np.isfinite(corners)):
             raise ValueError('sigma_x_pa + sigma_z_pa overflows')
+        previous = t[:1] if self.last_time_s is None else np.array([self.last_time_s])
+        intervals = np.diff(np.concatenate([previous, t]))
+        gap = intervals > self.max_gap_s
+        gap[0] |= self._resumed
+        for index in np.flatnonzero(gap):
+            self.gaps.append([float(t[index] - intervals[index]), float(t[index])])
+        del self.gaps[:-GAPS_KEPT]
+        self.gap_s += float(intervals[gap].sum())
+        self.gap_count += int(gap.sum())
+        self._resumed = False
         for i, counter in enumerate(self._counters):
             cycles = counter.push(corners[i])
             self._damage[i] += self.curve.damage(cycles[:, 0], cycles[:, 2])
@@ -153,17 +186,27 @@ class MinerAccumulator:
         return self.last_time_s - self.start_time_s
 
     @property
+    def covered_s(self):
+        """Stamp time covered by samples (s): elapsed time less the gaps."""
+        return max(self.elapsed_s - self.gap_s, 0.0)
+
+    @property
     def damage_rate_per_s(self):
-        """Governing damage over elapsed time (1/s); 0 before any time has elapsed."""
-        elapsed = self.elapsed_s
-        return self.governing_damage / elapsed if elapsed > 0 else 0.0
+        """Governing damage over covered time (1/s); 0 before any time is covered."""
+        covered = self.covered_s
+        return self.governing_damage / covered if covered > 0 else 0.0
+
+    @property
+    def life_exhausted(self):
+        """Whether the governing damage has reached the design limit D = 1."""
+        return self.governing_damage >= 1.0
 
     @property
     def remaining_life_years(self):
-        """(1 - D) / rate in years at the rate observed so far; +inf while D = 0.
-
-        Negative once D > 1: the years by which the design life has been exceeded.
-        """
+        """(1 - D) / rate in years at the rate over the covered time; +inf while the rate is
+        0 (no damage yet), 0 once D >= 1 (never negative)."""
+        if self.life_exhausted:
+            return 0.0
         rate = self.damage_rate_per_s
         if rate == 0.0:
             return math.inf
@@ -180,7 +223,7 @@ class MinerAccumulator:
         d = float(damage_per_cycle)
         if not (math.isfinite(d) and d > 0):
             raise ValueError(f'damage per cycle must be finite and > 0, got {damage_per_cycle}')
-        return (1.0 - self.governing_damage) / d
+        return max(1.0 - self.governing_damage, 0.0) / d
 
     def state(self):
         """The whole state as JSON-able values; :meth:`from_state` inverts it exactly."""
@@ -192,19 +235,25 @@ class MinerAccumulator:
             'samples': self.samples,
             'start_time_s': self.start_time_s,
             'last_time_s': self.last_time_s,
+            'gap_s': self.gap_s,
+            'gap_count': self.gap_count,
+            'gaps': [list(g) for g in self.gaps],
             'rainflow': [counter.state() for counter in self._counters],
         }
 
     @classmethod
-    def from_state(cls, state):
-        """Rebuild an accumulator from :meth:`state` output.
+    def from_state(cls, state, max_gap_s=5.0):
+        """Rebuild an accumulator from :meth:`state` output; the interval to the next sample
+        pushed is a gap (the time the process was down). A state without coverage fields (an
+        older file) is taken as having no gaps.
 
         Raises
         ------
         ValueError, KeyError, TypeError
             If the state is malformed.
         """
-        accumulator = cls(curve_from_dict(state['curve']), state['rainflow'][0]['hysteresis_pa'])
+        accumulator = cls(curve_from_dict(state['curve']), state['rainflow'][0]['hysteresis_pa'],
+                          max_gap_s)
         damage = np.asarray(state['damage'], dtype=np.float64)
         cycles = np.asarray(state['cycles'], dtype=np.float64)
         if list(state['hot_spots']) != list(HOT_SPOTS) or damage.shape != (len(HOT_SPOTS),) \
@@ -221,4 +270,11 @@ class MinerAccumulator:
             raise ValueError('malformed accumulator state')
         if times[0] is not None:
             accumulator.start_time_s, accumulator.last_time_s = float(times[0]), float(times[1])
+        accumulator.gap_s = float(state.get('gap_s', 0.0))
+        accumulator.gap_count = int(state.get('gap_count', 0))
+        accumulator.gaps = [[float(a), float(b)] for a, b in state.get('gaps', [])]
+        if not (math.isfinite(accumulator.gap_s) and accumulator.gap_s >= 0.0) \
+                or accumulator.gap_count < len(accumulator.gaps):
+            raise ValueError('malformed accumulator state (coverage)')
+        accumulator._resumed = accumulator.samples > 0
         return accumulator

@@ -2,13 +2,15 @@
 
 The file is one JSON object ``{"schema_version", "sha256", "state"}``; ``sha256`` is the
 digest of the canonical JSON of ``state`` (sorted keys, no spaces), which holds the damage,
-cycles and rainflow residue per hot spot, the sample count, the first and last sample times
-and the S-N curve with its parameters. Floats are written by ``repr`` and so come back
+cycles and rainflow residue per hot spot, the sample count, the first and last sample times,
+the coverage (``gap_s``, ``gap_count`` and the last gaps; a file without them, from before
+they existed, loads as having no gaps) and the S-N curve with its parameters. Floats are written by ``repr`` and so come back
 bit-identical.
 
 Saving is atomic: the JSON is written to ``<name>.tmp`` in the same directory, flushed and
 fsync'ed, renamed over the file with ``os.replace`` and the directory is fsync'ed; a crash at
-any moment leaves either the old file or the new one. Loading refuses a file that is not
+any moment leaves either the old file or the new one, and so does a save that fails (a full
+or read-only disk: the temporary file is removed and the error raised). Loading refuses a file that is not
 valid JSON, fails its checksum, is truncated, has another schema version or another S-N
 curve: the file is moved aside to ``<name>.corrupt-<UTC time>`` (or ``.mismatch-<UTC time>``)
 and a :class:`StateFileError` naming it is raised. Nothing here resets the damage; the caller
@@ -17,8 +19,13 @@ decides what to do.
 Checkpoint policy (:class:`Checkpointer`): save whenever at least ``interval_s`` of stream
 time has passed since the last save, and on shutdown. A crash then loses at most the samples
 of the last ``interval_s`` of stream time (plus one chunk).
+
+Ownership (:class:`StateLock`): one process at a time holds a state file, by an exclusive
+``flock`` on ``<name>.lock`` beside it, held until the process ends (the kernel releases it
+when the process dies, so a killed holder never blocks a restart).
 """
 from datetime import datetime, timezone
+import fcntl
 import hashlib
 import json
 import os
@@ -66,10 +73,16 @@ def save_state(path, accumulator):
                 'sha256': hashlib.sha256(_canonical(state).encode()).hexdigest(),
                 'state': state}
     temporary = path.with_name(path.name + '.tmp')
-    with open(temporary, 'w', encoding='utf-8') as stream:
-        stream.write(json.dumps(document, allow_nan=False))
-        stream.flush()
-        os.fsync(stream.fileno())
+    text = json.dumps(document, allow_nan=False)
+    try:
+        with open(temporary, 'w', encoding='utf-8') as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+    except OSError:
+        # A full disk: free what the partial file took, so the next try has the room.
+        temporary.unlink(missing_ok=True)
+        raise
     os.replace(temporary, path)
     _fsync_directory(path.parent)
 
@@ -82,7 +95,7 @@ def _move_aside(path, reason):
     return target
 
 
-def load_state(path, curve):
+def load_state(path, curve, max_gap_s=5.0):
     """Restore the accumulator saved in ``path``, which must be for ``curve``.
 
     Parameters
@@ -92,6 +105,8 @@ def load_state(path, curve):
     curve : g25_fatigue.sn_curve.SNCurve
         The curve the caller is configured with; the file must hold the same curve and
         parameters.
+    max_gap_s : float
+        Gap threshold of the restored accumulator (:class:`MinerAccumulator`).
 
     Returns
     -------
@@ -125,7 +140,7 @@ def load_state(path, curve):
             reason = 'mismatch'
         else:
             try:
-                return MinerAccumulator.from_state(state)
+                return MinerAccumulator.from_state(state, max_gap_s)
             except (ValueError, KeyError, TypeError, IndexError) as exc:
                 problem, reason = f'malformed state ({exc})', 'corrupt'
     moved_to = _move_aside(path, reason)
@@ -149,7 +164,7 @@ class Checkpointer:
             raise ValueError(f'checkpoint interval must be > 0 s, got {interval_s}')
         self.path = Path(path)
         self.interval_s = float(interval_s)
-        self._saved_at_s = None
+        self._tried_at_s = None
 
     def due(self, accumulator, time_s):
         """Whether a sample at ``time_s`` makes a save due once pushed: ``interval_s`` since the
@@ -157,7 +172,7 @@ class Checkpointer:
         accumulator has no sample (its first sample starts the interval)."""
         if accumulator.start_time_s is None:
             return True
-        since = self._saved_at_s if self._saved_at_s is not None else accumulator.start_time_s
+        since = self._tried_at_s if self._tried_at_s is not None else accumulator.start_time_s
         return time_s - since >= self.interval_s
 
     def maybe_save(self, accumulator):
@@ -171,6 +186,65 @@ class Checkpointer:
         return True
 
     def save(self, accumulator):
-        """Save now (e.g. on shutdown) and restart the interval."""
+        """Save now (e.g. on shutdown) and restart the interval; return True.
+
+        Raises
+        ------
+        OSError
+            If the file cannot be written (full, read-only...); the last good file is kept.
+            The interval restarts all the same, so a full disk is tried once per interval
+            rather than at every sample.
+        """
+        self._tried_at_s = accumulator.last_time_s
         save_state(self.path, accumulator)
-        self._saved_at_s = accumulator.last_time_s
+        return True
+
+
+class StateLocked(RuntimeError):
+    """Another process holds the state file; ``holder`` is what it wrote in the lock file."""
+
+    def __init__(self, path, holder):
+        super().__init__(f'fatigue state file {path} is held by another process '
+                         f'({holder or "holder unknown"})')
+        self.path = path
+        self.holder = holder
+
+
+class StateLock:
+    """An exclusive lock on a state file for this process's life: ``flock`` on
+    ``<state file>.lock``, in which the holder is written (best effort: a full disk leaves it
+    empty, and the lock holds all the same).
+
+    Parameters
+    ----------
+    path : str or Path
+        State file; its directory must exist.
+    holder : str
+        Who holds it, written into the lock file (e.g. process id and node name).
+
+    Raises
+    ------
+    StateLocked
+        If another process holds it.
+    OSError
+        If the lock file cannot be opened.
+    """
+
+    def __init__(self, path, holder):
+        self.path = Path(str(path) + '.lock')
+        # Opened without truncating: the holder's text must survive our failed attempt.
+        self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            text = self.path.read_text(encoding='utf-8', errors='replace').strip()
+            os.close(self._fd)
+            raise StateLocked(Path(path), text) from None
+        try:
+            os.ftruncate(self._fd, 0)
+            os.write(self._fd, holder.encode())
+        except OSError:
+            pass  # a full disk: the lock is what protects the file, the text only informs
+
+    def release(self):
+        os.close(self._fd)

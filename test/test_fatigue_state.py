@@ -1,4 +1,5 @@
 """Crash-safe persistence of the fatigue state (g25_fatigue.state), with a SIGKILL test."""
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -13,7 +14,8 @@ import pytest
 import fatigue_kill_worker as worker
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_fatigue.state import SCHEMA_VERSION, Checkpointer, StateFileError, load_state, save_state
+from g25_fatigue.state import (SCHEMA_VERSION, Checkpointer, StateFileError, StateLock,
+                              StateLocked, load_state, save_state)
 
 REPO = Path(__file__).resolve().parent.parent
 CURVE = parse_sn_curve('F1:seawater-cp', thickness_m=0.03, design_fatigue_factor=3.0)
@@ -144,3 +146,27 @@ def test_sigkill_at_random_moments_loses_at_most_the_last_checkpoint_interval(tm
     assert replayed > 0  # some kills did lose work after a checkpoint, which was replayed
     assert sorted(p.name for p in tmp_path.iterdir()) in (['fatigue.json'],
                                                           ['fatigue.json', 'fatigue.json.tmp'])
+
+
+def test_a_state_file_from_before_coverage_loads_with_no_gaps(tmp_path):
+    path = tmp_path / 'fatigue.json'
+    accumulator = accumulated()
+    state = accumulator.state()
+    for key in ('gap_s', 'gap_count', 'gaps'):
+        del state[key]
+    canonical = json.dumps(state, sort_keys=True, separators=(',', ':'))
+    path.write_text(json.dumps({'schema_version': SCHEMA_VERSION, 'state': state,
+                                'sha256': hashlib.sha256(canonical.encode()).hexdigest()}))
+    restored = load_state(path, CURVE)
+    assert restored.gap_s == 0.0 and restored.covered_s == accumulator.elapsed_s
+    restored.push([accumulator.last_time_s + 1.0], [0.0], [0.0])   # after a restart: a gap
+    assert restored.gap_count == 1 and restored.gap_s == pytest.approx(1.0)
+
+
+def test_one_holder_of_a_state_file(tmp_path):
+    path = tmp_path / 'fatigue.json'
+    lock = StateLock(path, 'pid 1, /a/fatigue_node')
+    with pytest.raises(StateLocked, match='held by another process .pid 1, /a/fatigue_node.'):
+        StateLock(path, 'pid 2, /b/fatigue_node')
+    lock.release()
+    StateLock(path, 'pid 2, /b/fatigue_node').release()

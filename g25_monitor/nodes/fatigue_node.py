@@ -4,8 +4,19 @@ Feeds the base-stress samples to the :class:`~g25_fatigue.miner.MinerAccumulator
 its checkpointer, each sample admitted by the contract's input rule
 (:func:`g25_dynamics.inputs.admit`, the one the simulator node and the replay apply), publishes
 ``g25/fatigue/damage`` and ``g25/remaining_life`` (transient local) every ``publish_period_s``
-and diagnostics, and checkpoints its state every ``checkpoint_interval_s`` of stamp time and on
-shutdown; a start resumes from the state file.
+and diagnostics, and checkpoints its state every ``checkpoint_interval_s`` of stamp time, on
+shutdown and on ``~/save_state``; a start resumes from the state file. ``~/describe_state``
+answers with the state as one JSON object.
+
+Ownership: by default the state file and the log folder are under
+``~/.local/state/g25_monitor/<fully qualified name, '/' as '.'>/``, so nodes in different
+namespaces never share them, and the node holds an exclusive lock on its state file
+(:class:`g25_fatigue.state.StateLock`) for its life: a second node on the same file exits at
+start with one fatal line and status 1.
+
+A checkpoint that fails (a full or read-only disk) does not stop the node: it keeps counting,
+reports ERROR in ``/diagnostics`` naming the error and the file, and tries again at the next
+checkpoint; the last good state file stays as it was (the save is atomic).
 
 The samples are buffered and pushed in chunks (rainflow counts the same cycles in any
 chunking): every :data:`BATCH_SAMPLES` samples, at the sample that makes a checkpoint due (so
@@ -26,7 +37,11 @@ The log: with ``log_enabled``, a :class:`g25_monitor.nodes.recorder.Recorder` re
 contract topic, inputs and outputs, into a rosbag2 MCAP bag under ``log_dir`` (the ``log_*``
 parameters below are its settings).
 """
+import errno
+import json
+import os
 from pathlib import Path
+import socket
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -36,11 +51,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 import numpy as np
 from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
 
 from g25_dynamics import inputs, kernel
 from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_fatigue.state import Checkpointer, StateFileError, load_state
+from g25_fatigue.state import Checkpointer, StateFileError, StateLock, StateLocked, load_state
 from g25_io import contract
 from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
                                      spin, stamp_ns)
@@ -51,10 +67,18 @@ NO_JOINTS = np.zeros(3)
 """Arguments of :func:`g25_dynamics.inputs.admit` for one base-stress sample."""
 BATCH_SAMPLES = 50
 """Base-stress samples buffered before they are pushed (0.25 s at 200 Hz)."""
+STATE_ROOT = Path('~/.local/state/g25_monitor')
+"""Parent of each node's default folder (``state_path`` and ``log_dir`` empty)."""
+LEGACY_STATE = STATE_ROOT / 'fatigue_state.json'
+"""The default ``state_path`` before defaults followed the node's name: its damage must not be
+left behind unnoticed by a node that now looks elsewhere."""
+LIFE_BASIS = 'damage rate over covered_s (gaps excluded)'
 
 PARAMETERS = {
-    'state_path': ('~/.local/state/g25_monitor/fatigue_state.json', 'fatigue state file: '
-                   'resumed at start, saved every checkpoint_interval_s and on shutdown', None),
+    'state_path': ('', "fatigue state file: resumed at start, saved every "
+                   "checkpoint_interval_s, on shutdown and on ~/save_state; empty: "
+                   "~/.local/state/g25_monitor/<node's fully qualified name, '/' as '.'>/"
+                   "fatigue_state.json", None),
     'checkpoint_interval_s': (10.0, 'stamp time between state saves (s); a kill loses at most '
                               'this much accumulation', (0.1, 86400.0)),
     'start_new_state': (False, 'operator acknowledgement: begin a new state when the state file '
@@ -68,6 +92,8 @@ PARAMETERS = {
                     (0.001, 0.5)),
     'hysteresis_pa': (0.0, 'rainflow reversal gate (Pa): smaller reversals are not counted',
                       (0.0, 1.0e8)),
+    'max_gap_s': (5.0, 'a longer interval between base-stress samples (stamp time, s) is a gap, '
+                  'not covered time (as the simulator\'s max_gap_s)', (0.01, 3600.0)),
     'damage_per_operational_cycle': (0.0, 'damage of one operational cycle (g25 simulate '
                                      'operational-cycle); 0: remaining operational cycles not '
                                      'reported', (0.0, 1.0)),
@@ -79,8 +105,8 @@ PARAMETERS = {
     'reject_log_period_s': (5.0, 'at most one log line per this many seconds about refused '
                             'samples', (0.0, 3600.0)),
     'log_enabled': (True, 'write the MCAP log', None),
-    'log_dir': ('~/.local/state/g25_monitor/logs', 'folder of the MCAP log bags, one per start',
-                None),
+    'log_dir': ('', "folder of the MCAP log bags, one per start; empty: logs/ beside the "
+                "default state file", None),
     'log_max_file_bytes': (512 * 1024 * 1024, 'start a new file of the bag past this size',
                            (1024 * 1024, 64 * 1024 ** 3)),
     'log_max_file_duration_s': (3600.0, 'start a new file of the bag after this much log time '
@@ -106,18 +132,23 @@ class FatiguePipeline:
         Fresh, or restored with :func:`g25_fatigue.state.load_state`.
     checkpointer : g25_fatigue.state.Checkpointer
         Saves the state every ``interval_s`` of stamp time.
+    logger : rclpy logger
+        Where a failed save and the first save after it are logged.
     """
 
-    def __init__(self, accumulator, checkpointer):
+    def __init__(self, accumulator, checkpointer, logger):
         self.accumulator = accumulator
         self.checkpointer = checkpointer
+        self.logger = logger
+        self.save_error = None
+        """Why the last save failed (text naming the error and the file), or None."""
 
     def base_stress(self, stamps_s, sigma_x_pa, sigma_z_pa):
         """Accumulate a chunk of samples (s, Pa; rainflow counts the same cycles in any
         chunking); return True if a checkpoint was saved."""
         self.accumulator.push(np.asarray(stamps_s), np.asarray(sigma_x_pa),
                               np.asarray(sigma_z_pa))
-        return self.checkpointer.maybe_save(self.accumulator)
+        return self._saved(self.checkpointer.maybe_save)
 
     @property
     def damage(self):
@@ -130,8 +161,28 @@ class FatiguePipeline:
         return self.accumulator.remaining_life_years
 
     def save(self):
-        """Save the state now (shutdown)."""
-        self.checkpointer.save(self.accumulator)
+        """Save the state now (shutdown, ~/save_state); return whether it was saved."""
+        return self._saved(self.checkpointer.save)
+
+    def _saved(self, save):
+        """Run ``save(accumulator)``; an OSError (full, read-only, removed directory) is kept
+        in :attr:`save_error` and logged when it starts or changes, never raised: the counting
+        must go on, and the next checkpoint tries again."""
+        path = self.checkpointer.path
+        try:
+            saved = save(self.accumulator)
+        except OSError as exc:
+            code = errno.errorcode.get(exc.errno, str(exc.errno))
+            error = (f'checkpoint failed, {code} ({exc.strerror}), writing {path}: the last good '
+                     'state file is kept, retrying at the next checkpoint')
+            if error != self.save_error:
+                self.logger.error(error)
+            self.save_error = error
+            return False
+        if saved and self.save_error is not None:
+            self.logger.info(f'saved fatigue state to {path} again')
+            self.save_error = None
+        return saved
 
 
 class FatigueNode(Node):
@@ -145,10 +196,13 @@ class FatigueNode(Node):
             p['sn_curve'], thickness_m=p['thickness_m'],
             stress_concentration_factor=p['stress_concentration_factor'],
             design_fatigue_factor=p['design_fatigue_factor'])
-        self.state_path = Path(p['state_path']).expanduser()
+        # '/gangway1/fatigue_node' -> 'gangway1.fatigue_node': one folder per node and namespace.
+        own_dir = STATE_ROOT / self.get_fully_qualified_name().strip('/').replace('/', '.')
+        self.state_path = Path(p['state_path'] or own_dir / 'fatigue_state.json').expanduser()
         self.refusal = None
         """Why the node does not accumulate (a refused state file), or None."""
-        self.fatigue = self._restore()
+        self.lock = self._lock()
+        self.fatigue = self._restore() if self.lock is not None else None
         self.stats = InputStats()
         self.last_ns = inputs.last_stamps()
         """Last accepted base-stress stamp (int ns), as the input rule keeps it."""
@@ -163,24 +217,47 @@ class FatigueNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS.name,
                                               qos_profile(contract.DIAGNOSTICS.qos))
         self.log = Recorder(
-            self, p['log_dir'], max_file_bytes=p['log_max_file_bytes'],
+            self, p['log_dir'] or str(own_dir / 'logs'), max_file_bytes=p['log_max_file_bytes'],
             max_file_duration_s=p['log_max_file_duration_s'], chunk_bytes=p['log_chunk_bytes'],
             flush_period_s=p['log_flush_period_s']) if p['log_enabled'] else None
         self.create_subscription(Vector3Stamped, contract.BASE_STRESS.name, self.on_base_stress,
                                  qos_profile(contract.BASE_STRESS.qos))
+        self.create_service(Trigger, '~/save_state', self.on_save_state)
+        self.create_service(Trigger, '~/describe_state', self.on_describe_state)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['publish_period_s'], self.publish_life, clock=steady)
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics, clock=steady)
         self._last_diag = time.monotonic()
         self.publish_life()
 
+    def _lock(self):
+        """The lock on the state file, or None (a refusal) if its folder is unusable.
+
+        Another holder ends the process here, before anything is read or moved aside: one
+        fatal line and status 1, no traceback (``SystemExit`` also ends ``monitor``).
+        """
+        holder = f'pid {os.getpid()} on {socket.gethostname()}, {self.get_fully_qualified_name()}'
+        try:
+            self.state_path.parent.mkdir(parents=True, exist_ok=True)
+            return StateLock(self.state_path, holder)
+        except StateLocked as exc:
+            self.get_logger().fatal(f'{exc}: not starting; give this node its own state_path '
+                                    '(or namespace)')
+            raise SystemExit(1) from None
+        except OSError as exc:
+            # Without the folder nothing can be resumed, and counting afresh could later
+            # overwrite a state that is only out of reach: refuse, as for a corrupt file.
+            self.refusal = (f'fatigue state file {self.state_path}: cannot open its folder '
+                            f'({exc}): not accumulating; fix the folder and restart')
+            self.get_logger().error(self.refusal)
+            return None
+
     def _restore(self):
         """The fatigue pipeline resumed from the state file, or None if the file is refused."""
         path, log = self.state_path, self.get_logger()
-        path.parent.mkdir(parents=True, exist_ok=True)
         checkpointer = Checkpointer(path, self.p['checkpoint_interval_s'])
         try:
-            accumulator = load_state(path, self.curve)
+            accumulator = load_state(path, self.curve, self.p['max_gap_s'])
         except FileNotFoundError:
             aside = sorted(path.parent.glob(path.name + '.corrupt-*')) + \
                 sorted(path.parent.glob(path.name + '.mismatch-*'))
@@ -188,6 +265,14 @@ class FatigueNode(Node):
                 self.refusal = (f'fatigue state file {path} is missing and refused state files '
                                 f'lie beside it ({", ".join(map(str, aside))}): not accumulating;'
                                 ' restore a good state file or restart with '
+                                'start_new_state:=true')
+                log.error(self.refusal)
+                return None
+            legacy = LEGACY_STATE.expanduser()
+            if not self.p['state_path'] and legacy.exists() and not self.p['start_new_state']:
+                self.refusal = (f'fatigue state file {path} is missing and {legacy}, the default '
+                                'state file of earlier versions, exists: not accumulating; move '
+                                f'it to {path} if it is this node\'s, or restart with '
                                 'start_new_state:=true')
                 log.error(self.refusal)
                 return None
@@ -206,9 +291,9 @@ class FatigueNode(Node):
         else:
             log.info(f'resumed fatigue state from {path}: D = {accumulator.governing_damage:.6g}'
                      f' after {accumulator.samples} samples')
-            return FatiguePipeline(accumulator, checkpointer)
-        return FatiguePipeline(MinerAccumulator(self.curve, self.p['hysteresis_pa']),
-                               checkpointer)
+            return FatiguePipeline(accumulator, checkpointer, log)
+        return FatiguePipeline(MinerAccumulator(self.curve, self.p['hysteresis_pa'],
+                                                self.p['max_gap_s']), checkpointer, log)
 
     def on_base_stress(self, msg):
         stats = self.stats
@@ -246,6 +331,45 @@ class FatigueNode(Node):
         pending, self.pending = self.pending, []
         self.checkpoints += self.fatigue.base_stress(*zip(*pending))
 
+    def on_save_state(self, request, response):
+        if self.fatigue is None:
+            response.success, response.message = False, self.refusal
+            return response
+        self.accumulate()
+        response.success = self.fatigue.save()
+        if response.success:
+            self.checkpoints += 1
+            response.message = f'saved fatigue state to {self.state_path}'
+        else:
+            response.message = self.fatigue.save_error
+        return response
+
+    def on_describe_state(self, request, response):
+        if self.fatigue is None:
+            response.success, response.message = False, self.refusal
+            return response
+        self.accumulate()
+        a = self.fatigue.accumulator
+        life = a.remaining_life_years
+        response.success = True
+        response.message = json.dumps({
+            'state_path': str(self.state_path),
+            'damage': dict(zip(HOT_SPOTS, a.damage.tolist())),
+            'residue_damage': dict(zip(HOT_SPOTS, a.residue_damage.tolist())),
+            'governing_hot_spot': HOT_SPOTS[a.governing_hot_spot],
+            'sn_curve': a.curve.to_dict(),
+            'samples': a.samples,
+            'first_stamp_s': a.start_time_s,
+            'last_stamp_s': a.last_time_s,
+            'covered_s': a.covered_s,
+            'gap_s': a.gap_s,
+            'gap_count': a.gap_count,
+            # JSON has no infinity: null while no damage has accrued.
+            'remaining_life_years': life if np.isfinite(life) else None,
+            'remaining_life_basis': LIFE_BASIS,
+        }, allow_nan=False)
+        return response
+
     def publish_life(self):
         if self.fatigue is None:
             return
@@ -262,6 +386,12 @@ class FatigueNode(Node):
         level = DiagnosticStatus.OK
         if self.refusal:
             problems.append(self.refusal)
+            level = DiagnosticStatus.ERROR
+        if self.fatigue is not None and self.fatigue.save_error:
+            problems.append(self.fatigue.save_error)
+            level = DiagnosticStatus.ERROR
+        if self.fatigue is not None and self.fatigue.accumulator.life_exhausted:
+            problems.append(f'life exhausted: D = {self.fatigue.damage:.6g} >= 1')
             level = DiagnosticStatus.ERROR
         if self.stats.last_receipt is None:
             problems.append('no base stress yet')
@@ -283,8 +413,12 @@ class FatigueNode(Node):
                        ('governing hot spot', HOT_SPOTS[a.governing_hot_spot]),
                        ('damage_rate_per_year', repr(rate * SECONDS_PER_YEAR)),
                        ('remaining_life_years', repr(self.fatigue.remaining_life_years)),
+                       ('remaining_life_basis', LIFE_BASIS),
                        ('samples', str(a.samples)),
-                       ('monitored_s', repr(a.elapsed_s))]
+                       ('monitored_s', repr(a.elapsed_s)),
+                       ('covered_s', repr(a.covered_s)),
+                       ('gap_s', repr(a.gap_s)),
+                       ('gap_count', str(a.gap_count))]
             for name, d, n, r in zip(HOT_SPOTS, a.damage, a.cycles, a.residue_damage):
                 values += [(f'hot spot {name} damage', repr(float(d))),
                            (f'hot spot {name} cycles', repr(float(n))),
@@ -303,11 +437,14 @@ class FatigueNode(Node):
         """Save the state and close the log (SIGINT, SIGTERM, end of spin)."""
         if self.fatigue is not None:
             self.accumulate()
-            self.fatigue.save()
-            self.get_logger().info(f'saved fatigue state to {self.state_path}')
+            if self.fatigue.save():
+                self.get_logger().info(f'saved fatigue state to {self.state_path}')
         if self.log is not None:
             self.log.close()
             self.log = None
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
 
 
 def main(args=None):
