@@ -268,7 +268,7 @@ class Harness:
                 due += next(responses) is not None
             self.pubs[topic].publish(msg)
         wait_until(lambda: self.count(contract.BASE_STRESS.name) - base >= due, timeout,
-                   f'all {due} base stress outputs')
+                   f'all {due} base stress outputs (have {self.count(contract.BASE_STRESS.name) - base})')
         return len(events)
 
     def close(self):

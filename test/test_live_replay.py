@@ -28,7 +28,7 @@ def params_file(tmp_path):
     """config/monitor.yaml (the defaults, those of ``g25 replay``) with the state and the log
     in tmp_path and damage published every 0.2 s."""
     values = yaml.safe_load((REPO / 'config' / 'monitor.yaml').read_text())
-    values['fatigue_node']['ros__parameters'].update(
+    values['/**/fatigue_node']['ros__parameters'].update(
         state_path=str(tmp_path / 'state.json'), log_dir=str(tmp_path / 'logs'),
         publish_period_s=0.2, diagnostics_period_s=0.5)
     path = tmp_path / 'monitor.yaml'
@@ -55,7 +55,9 @@ def test_bag_played_with_clock_to_the_monitor_gives_the_offline_damage(ros_env, 
         harness.wait_connected()
         # Played as ros2 bag play does: in log-time order with /clock, joint commands and
         # wind at once; deck samples (best effort) paced so that none is dropped.
-        harness.stream(events, itertools.repeat(True), clock=True, drain=False)
+        # The monitor's 0.2 s reorder window holds 40 deck samples back: 8 more may be in
+        # flight (more could overrun the best-effort queue while the executor is busy).
+        harness.stream(events, itertools.repeat(True), window=48, clock=True, drain=False)
         params = load_params()
         record, offline = replay.timed_replay(
             [bag], params, SimulatorConfig(), parse_sn_curve('B1'),

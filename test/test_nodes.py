@@ -29,7 +29,10 @@ from ros_streams import (Harness, imu_msg, joint_msg, offline_run, start_monitor
 pytestmark = pytest.mark.ros
 
 INITIAL = {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0}
-SIM_PARAMS = {'length_spacing_m': 1.0, 'initial_telescope_m': 16.0, 'deck_stale_s': 0.5,
+# No reorder window: the harness paces the stream on the outputs of each deck sample (the
+# window is tested in test_node_hazards.py over DDS and in test_stream.py).
+SIM_PARAMS = {'reorder_window_s': 0.0, 'length_spacing_m': 1.0, 'initial_telescope_m': 16.0,
+              'deck_stale_s': 0.5,
               'joint_stale_s': 5.0, 'diagnostics_period_s': 0.5, 'reject_log_period_s': 1.0}
 CONTRACT_TOPICS = {('/' + t.name).replace('//', '/') for t in contract.ALL}
 

@@ -250,7 +250,7 @@ class SimulatorNode(Node):
         stats.window += 1
         stats.last_receipt = self._steady()
         stamp = stamp_ns(msg.header.stamp)
-        previous = self.stream.last_ns[kind]
+        previous = int(self.stream.last_ns[kind])
         # ROS time 0 is no clock yet (sim time before the first /clock): no future check.
         clock = self.get_clock().now().nanoseconds or None
         try:
