@@ -45,6 +45,7 @@
     design_fatigue_factor: 1.0  # [1, 10] DFF on the damage (D = 1 is the design limit)
     thickness_m: 0.025  # [0.001, 0.5] plate thickness for the RP-C203 thickness correction (m)
     hysteresis_pa: 0.0  # [0, 1e+08] rainflow reversal gate (Pa): smaller reversals are not counted
+    max_future_s: 5.0  # [0.01, 86400] a base-stress sample stamped more than this after the node clock (ROS time, s) is refused as stamp_future
     max_gap_s: 5.0  # [0.01, 3600] a longer interval between base-stress samples (stamp time, s) is a gap, not covered time (as the simulator's max_gap_s)
     damage_per_operational_cycle: 0.0  # [0, 1] damage of one operational cycle (g25 simulate operational-cycle); 0: remaining operational cycles not reported
     publish_period_s: 1.0  # [0.01, 1] period of damage and remaining life (s, wall time)

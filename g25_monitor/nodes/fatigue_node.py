@@ -92,6 +92,8 @@ PARAMETERS = {
                     (0.001, 0.5)),
     'hysteresis_pa': (0.0, 'rainflow reversal gate (Pa): smaller reversals are not counted',
                       (0.0, 1.0e8)),
+    'max_future_s': (5.0, 'a base-stress sample stamped more than this after the node clock (ROS '
+                     'time, s) is refused as stamp_future', (0.01, 86400.0)),
     'max_gap_s': (5.0, 'a longer interval between base-stress samples (stamp time, s) is a gap, '
                   'not covered time (as the simulator\'s max_gap_s)', (0.01, 3600.0)),
     'damage_per_operational_cycle': (0.0, 'damage of one operational cycle (g25 simulate '
@@ -204,7 +206,13 @@ class FatigueNode(Node):
         self.lock = self._lock()
         self.fatigue = self._restore() if self.lock is not None else None
         self.stats = InputStats()
+        self.errors, self._reported_errors, self.last_error = 0, 0, None
         self.last_ns = inputs.last_stamps()
+        if self.fatigue is not None and self.fatigue.accumulator.last_time_s is not None:
+            # Resumed: nothing at or before the last sample counted (float seconds carry the
+            # stamp to within 0.2 us at today's epoch; 1 us is no 200 Hz sample).
+            self.last_ns[inputs.STRESS] = int(round(
+                self.fatigue.accumulator.last_time_s * 1e9)) + 1000
         """Last accepted base-stress stamp (int ns), as the input rule keeps it."""
         self.pending = []
         """Base-stress samples ``(stamp_s, sigma_x_pa, sigma_z_pa, stamp)`` not yet pushed."""
@@ -296,6 +304,15 @@ class FatigueNode(Node):
                                                 self.p['max_gap_s']), checkpointer, log)
 
     def on_base_stress(self, msg):
+        try:
+            self._base_stress(msg)
+        except Exception as exc:  # noqa: BLE001 (no exception ends the node)
+            self.errors += 1
+            self.last_error = f'{type(exc).__name__}: {exc}'
+            self.get_logger().error(f'base-stress sample: {self.last_error}',
+                                    throttle_duration_sec=1.0)
+
+    def _base_stress(self, msg):
         stats = self.stats
         stats.received += 1
         stats.window += 1
@@ -307,8 +324,11 @@ class FatigueNode(Node):
         row = np.zeros(kernel.ROW)
         row[0], row[1] = msg.vector.x, msg.vector.z
         codes, columns = np.zeros(1, np.int64), np.zeros(1, np.int64)
+        # ROS time 0 is no clock yet (sim time before the first /clock): no future check.
+        clock = self.get_clock().now().nanoseconds
+        latest = np.array([clock + int(self.p['max_future_s'] * 1e9)]) if clock else None
         inputs.admit(STRESS_KIND, np.array([stamp]), row[None], self.last_ns, NO_JOINTS,
-                     NO_JOINTS, codes, columns)
+                     NO_JOINTS, codes, columns, latest)
         if codes[0]:
             exc = inputs.refusal(inputs.STRESS, row, codes[0], columns[0], stamp,
                                  self.last_ns[inputs.STRESS])
@@ -399,10 +419,16 @@ class FatigueNode(Node):
             problems.append(f'base stress stale ({now - self.stats.last_receipt:.1f} s)')
         if self.stats.window_rejected:
             problems.append(f'{self.stats.window_rejected} samples refused')
+        if self.errors > self._reported_errors:
+            problems.append(f'{self.errors - self._reported_errors} callback errors, the last: '
+                            f'{self.last_error}')
+            level = DiagnosticStatus.ERROR
+            self._reported_errors = self.errors
         if problems and level == DiagnosticStatus.OK:
             level = DiagnosticStatus.WARN
         values = self.stats.values(contract.BASE_STRESS.name, window, now)
         values += [('ignored (state refused)', str(self.ignored)),
+                   ('callback errors', str(self.errors)),
                    ('state_path', str(self.state_path)),
                    ('checkpoints saved', str(self.checkpoints)),
                    ('sn_curve', self.curve.name)]

@@ -1,0 +1,101 @@
+"""No single base-stress sample harms the fatigue node, over real DDS: one of ±1e300 Pa (before:
+damage = inf, remaining life NaN, then the checkpoint writer crashed the process), one stamped
+in 2038 (before: accepted and checkpointed, so every later sample was refused, also after a
+restart), and after a restart one stamped before the last sample of the resumed state
+(before: an exception out of the callback). The damage equals that of the valid samples."""
+import json
+import math
+import time
+
+from geometry_msgs.msg import Vector3, Vector3Stamped
+import numpy as np
+import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from g25_fatigue.miner import MinerAccumulator
+from g25_fatigue.sn_curve import parse_sn_curve
+from g25_io import contract
+from ros_streams import Harness, header, start_monitor, stop, wait_until
+
+pytestmark = pytest.mark.ros
+
+FAR_FUTURE_NS = 2147483647 * 10**9
+
+
+def stress_msg(stamp_ns, x, z):
+    return Vector3Stamped(header=header(stamp_ns, contract.BASE_FRAME),
+                          vector=Vector3(x=float(x), y=0.0, z=float(z)))
+
+
+def describe(harness, timeout=10.0):
+    client = harness.node.create_client(Trigger, '/fatigue_node/describe_state')
+    assert client.wait_for_service(timeout_sec=timeout)
+    future = client.call_async(Trigger.Request())
+    wait_until(future.done, timeout, 'describe_state')
+    harness.node.destroy_client(client)
+    return json.loads(future.result().message)
+
+
+def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path):
+    harness = Harness('fatigue_hazard_harness')
+    publisher = harness.node.create_publisher(
+        Vector3Stamped, contract.BASE_STRESS.name,
+        QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    parameters = {'state_path': str(tmp_path / 'state.json'), 'log_enabled': False,
+                  'checkpoint_interval_s': 0.5, 'publish_period_s': 0.2,
+                  'diagnostics_period_s': 0.3}
+    start = time.time_ns()
+    t = np.arange(600) * 5_000_000 + start
+    sigma = 40e6 * np.sin(2 * np.pi * np.arange(600) / 40.0) * (1 + np.arange(600) / 300)
+    node = start_monitor(ros_env, parameters, module='g25_monitor.nodes.fatigue_node',
+                         log_path=tmp_path / 'node.log')
+    try:
+        # Spinning (its diagnostics come), so that nothing sent waits in a full queue.
+        wait_until(lambda: harness.statuses('/fatigue_node'), 30.0, 'the fatigue node')
+
+        def send(messages):
+            for msg in messages:
+                publisher.publish(msg)
+                time.sleep(0.002)
+        first = [stress_msg(s, x, 0.5 * x) for s, x in zip(t[:300], sigma[:300])]
+        bad = [stress_msg(t[299] + 1_000_000, 1e300, 0.0),
+               stress_msg(t[299] + 2_000_000, 0.0, -1e300),
+               stress_msg(FAR_FUTURE_NS, 1e6, 1e6)]
+        send(first + bad + [stress_msg(s, x, 0.5 * x) for s, x in zip(t[300:450], sigma[300:450])])
+        wait_until(lambda: describe(harness)['samples'] == 450, 20.0, '450 samples counted')
+        rejected = f'{contract.BASE_STRESS.name} rejected'
+
+        def counters():
+            statuses = harness.statuses('/fatigue_node')
+            return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+        wait_until(lambda: counters().get(f'{contract.BASE_STRESS.name} received') == '453',
+                   10.0, 'the counters')
+        assert counters()[f'{rejected} out_of_range'] == '2'
+        assert counters()[f'{rejected} stamp_future'] == '1'
+        assert stop(node) == 0
+        # Restart: a sample from before the resumed state's last one is refused, the rest go on.
+        node = start_monitor(ros_env, parameters, module='g25_monitor.nodes.fatigue_node',
+                             log_path=tmp_path / 'node.log')
+        harness.reset()
+        wait_until(lambda: harness.statuses('/fatigue_node'), 30.0, 'the restarted node')
+        send([stress_msg(t[440], 1e8, 1e8)]
+             + [stress_msg(s, x, 0.5 * x) for s, x in zip(t[450:], sigma[450:])])
+        wait_until(lambda: describe(harness)['samples'] == 600, 20.0, '600 samples counted')
+        state = describe(harness)
+        assert node.poll() is None
+        reference = MinerAccumulator(parse_sn_curve('B1'))
+        reference.push(t * 1e-9, sigma, 0.5 * sigma)
+        assert math.isclose(max(state['damage'].values()) if isinstance(state['damage'], dict)
+                            else state['damage'], reference.governing_damage, rel_tol=1e-9)
+        wait_until(lambda: harness.count(contract.REMAINING_LIFE.name) > 0, 10.0, 'life')
+        assert all(math.isfinite(m.data) or m.data == math.inf
+                   for _, m in harness.received[contract.REMAINING_LIFE.name])
+        wait_until(lambda: counters().get(f'{rejected} stamp_backwards') == '1', 10.0,
+                   'the restarted counters')
+        assert counters()['callback errors'] == '0'
+        assert stop(node) == 0
+    finally:
+        if node.poll() is None:
+            node.kill()
+        harness.close()
