@@ -15,7 +15,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from g25_dynamics import inputs, kernel
+from g25_dynamics import envelope, inputs, kernel
 from g25_dynamics.simulator import Response
 from g25_dynamics.stream import GangwayStream
 from g25_fatigue.miner import MinerAccumulator
@@ -116,7 +116,7 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     """
     data, parts = bags.read_bags(paths)
     stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
-    stamps, outputs = [], []
+    stamps, outputs, applied_rows = [], [], []
     total = sum(sum(p.messages.values()) for p in parts)
     with tqdm(total=total, unit='msg', desc='replay', disable=not progress,
               leave=False) as bar:
@@ -129,6 +129,8 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
                                      log_ns[lo:hi])
                 codes.append(result.codes)
                 columns.append(result.columns)
+                deck = (kinds[lo:hi] == kernel.DECK) & (result.codes == 0)
+                applied_rows.append(rows[lo:hi][deck])
                 stamps.append(result.stamp_ns)
                 outputs.append(result.outputs)
                 bar.update(hi - lo)
@@ -142,10 +144,27 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     if not stamps.size:
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
-    series = Response.of(stamp_seconds(stamps), np.concatenate(outputs))
-    acc = MinerAccumulator(curve, hysteresis_pa)
+    outputs = np.concatenate(outputs)
+    data.warnings += envelope_warnings(stamps, np.concatenate(applied_rows), outputs, params)
+    series = Response.of(stamp_seconds(stamps), outputs)
+    acc = MinerAccumulator(curve, hysteresis_pa, max_gap_s)
     damage_t, damage, life = count_damage(acc, stamps, series)
     return ReplayRecord(stamps, series, damage_t, damage, life, acc, data, stream.records)
+
+
+def envelope_warnings(stamp_ns, deck_rows, outputs, params):
+    """One warning line per envelope check that some samples fail (g25_dynamics.envelope),
+    with the count and the first stamp; the tip deflection against the shortest length."""
+    flags = np.hstack([envelope.inputs_outside(deck_rows, params.loads.gravity_m_s2),
+                       envelope.outputs_outside(outputs, params.extension.retracted_length_m)])
+    lines = []
+    for check, column in zip(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS, flags.T):
+        if column.any():
+            lines.append(f'outside the model\'s envelope: {column.sum()} deck samples with '
+                         f'{check} beyond its limit (first at stamp '
+                         f'{stamp_ns[np.argmax(column)]} ns); results there are not the '
+                         "gangway's")
+    return lines
 
 
 def count_damage(acc, stamp_ns, outputs):
@@ -179,7 +198,11 @@ def summary(record, paths, wall_s):
                                      'z': peak('tip_deflection_z_m')},
         'max_abs_base_stress_pa': {'x': peak('base_stress_x_pa'), 'z': peak('base_stress_z_pa')},
         'damage': record.accumulator.governing_damage,
+        'residue_damage': float(record.accumulator.residue_damage[
+            record.accumulator.governing_hot_spot]),
         'remaining_life_years': record.accumulator.remaining_life_years,
+        'coverage': {'covered_s': record.accumulator.covered_s,
+                     'gap_s': record.accumulator.gap_s},
         'realtime_factor': duration / wall_s if wall_s > 0 else math.inf,
     }
 

@@ -24,7 +24,8 @@ OUTPUTS = ('g25/tip_deflection', 'g25/base_stress', 'g25/fatigue/damage', 'g25/r
 IMU_TOPIC, JOINT_TOPIC, WIND_TOPIC = ('/' + t.name for t in contract.INPUTS)
 QOS = {'/' + t.name: t.qos for t in contract.INPUTS}
 SUMMARY_KEYS = {'bag', 'duration_s', 'messages', 'max_abs_tip_deflection_m',
-                'max_abs_base_stress_pa', 'damage', 'remaining_life_years', 'realtime_factor'}
+                'max_abs_base_stress_pa', 'damage', 'residue_damage', 'remaining_life_years',
+                'coverage', 'realtime_factor'}
 
 
 CROP_S = 40.0
@@ -263,6 +264,22 @@ def test_stamps_backwards_and_nan_samples_are_refused_and_named(trial, tmp_path,
     expected = replayed(capsys, write_messages(tmp_path / 'clean', clean, storage))
     assert result['damage'] == expected['damage']
     assert result['max_abs_base_stress_pa'] == expected['max_abs_base_stress_pa']
+
+
+def test_inputs_outside_the_envelope_are_applied_and_counted(trial, tmp_path, capsys):
+    """A spell of 3 rad/s gyro readings (no vessel deck turns so fast; a hand-held IMU does):
+    applied, one warning with the count, and the run goes on to its result."""
+    _, expected, messages = trial
+    mine = [k for k, m in enumerate(messages) if m[0] == IMU_TOPIC][1000:1050]
+    spun = list(messages)
+    for k in mine:
+        topic, msgtype, log_time, raw = spun[k]
+        msg = TYPESTORE.deserialize_cdr(raw, msgtype)
+        msg.angular_velocity.z = 3.0
+        spun[k] = (topic, msgtype, log_time, TYPESTORE.serialize_cdr(msg, msgtype))
+    status, result, err = run(capsys, write_messages(tmp_path / 'spun', spun))
+    assert status == 0 and result['messages'] == expected['messages']
+    assert_warned(err, "outside the model's envelope: 50 deck samples with angular velocity")
 
 
 @pytest.mark.parametrize('storage', STORAGES)
