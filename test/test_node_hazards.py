@@ -23,8 +23,8 @@ LEVEL = [0.0, 0.0, 0.0, 1.0]
 FAR_FUTURE_NS = 2147483647 * 10**9  # sec = INT32_MAX, 2038
 
 
-def deck(stamp_ns, accel=G):
-    return imu_msg(stamp_ns, accel, [0.0] * 3, LEVEL)
+def deck(stamp_ns, accel=G, gyro=(0.0, 0.0, 0.0)):
+    return imu_msg(stamp_ns, accel, gyro, LEVEL)
 
 
 def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
@@ -58,9 +58,9 @@ def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
                 t += 5_000_000
                 send(DECK, deck(t))
         send(JOINTS, joint_msg(t, [0.0, 0.0, 17.0]))  # after the 2038 command: accepted
-        for _ in range(20):
+        for k in range(20):  # the last five turning at 3 rad/s: outside the envelope, applied
             t += 5_000_000
-            send(DECK, deck(t))
+            send(DECK, deck(t, gyro=(0.0, 0.0, 3.0 if k >= 15 else 0.0)))
         valid_decks = 50 + 20 * len(bad) + 20
         wait_until(lambda: harness.count(contract.BASE_STRESS.name) >= valid_decks, 30.0,
                    f'{valid_decks} outputs')
@@ -83,13 +83,18 @@ def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
         assert values['callback errors'] == '0'
         assert values['model records'] == '1'
         assert values['model joint telescope held'] == '17'
+        assert values['outside envelope angular velocity'] == '5'
+        assert values['outside envelope specific force'] == '0'
         stress = np.array([[m.vector.x, m.vector.z]
                            for _, m in harness.received[contract.BASE_STRESS.name]])
         tip = np.array([[m.vector.x, m.vector.z]
                         for _, m in harness.received[contract.TIP_DEFLECTION.name]])
         assert len(stress) == valid_decks and np.isfinite(stress).all() and \
             np.isfinite(tip).all()
-        assert np.abs(stress).max() < 400e6  # the dead weight and a still deck, not 1e300
+        # The dead weight and a still deck, not 1e300; then the 3 rad/s spin (its yaw
+        # acceleration) loads the boom past yield: outside the envelope, counted.
+        assert np.abs(stress[:-5]).max() < 400e6
+        assert int(values['outside envelope base stress above yield']) >= 1
         assert stop(node) == 0
     finally:
         if node.poll() is None:

@@ -19,7 +19,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
-from g25_dynamics import inputs, kernel
+from g25_dynamics import envelope, inputs, kernel
 from g25_dynamics.inputs import joint_ranges
 from g25_dynamics.simulator import Response, SimulatorConfig
 from g25_dynamics.stream import GangwayStream
@@ -208,6 +208,10 @@ class SimulatorNode(Node):
         self.errors, self.window_errors, self.last_error = 0, 0, None
         self.deck_period = SampleGaps()
         self.late = {t.name: 0 for t in contract.INPUTS}
+        self.gravity = params.loads.gravity_m_s2
+        self.outside = np.zeros(len(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS), np.int64)
+        """Deck samples and outputs outside the model's envelope, per check."""
+        self._outside_reported = self.outside.copy()
         """Inputs applied late: after the deck had passed their stamp."""
         self.tip_pub = self.create_publisher(Vector3Stamped, contract.TIP_DEFLECTION.name,
                                              qos_profile(contract.TIP_DEFLECTION.qos))
@@ -267,8 +271,10 @@ class SimulatorNode(Node):
             return
         stats.last_stamp = msg.header.stamp
         self.late[topic] += int(result.late[0])
-        if kind == kernel.DECK and 0 < stamp - previous <= self.stream.max_gap_ns:
-            self.deck_period.add(stamp - previous)
+        if kind == kernel.DECK:
+            if 0 < stamp - previous <= self.stream.max_gap_ns:
+                self.deck_period.add(stamp - previous)
+            self.outside[:2] += envelope.inputs_outside(row, self.gravity)[0]
         self._publish(result)
 
     def _publish(self, result):
@@ -277,6 +283,8 @@ class SimulatorNode(Node):
             if not np.isfinite(row).all():
                 raise FloatingPointError(f'outputs at stamp {stamp} ns are not finite: withheld')
             self.response = Response.of(stamp * 1e-9, row)
+            self.outside[2:] += envelope.outputs_outside(
+                row, self.stream.simulator.joint_positions['telescope'])[0]
             if (self._last_output_ns is not None
                     and stamp - self._last_output_ns < self.output_period_ns):
                 continue
@@ -351,6 +359,10 @@ class SimulatorNode(Node):
             problems.append(f'{rejected} messages refused')
         if self.window_errors:
             problems.append(f'{self.window_errors} callback errors, the last: {self.last_error}')
+        new = self.outside - self._outside_reported
+        self._outside_reported = self.outside.copy()
+        problems += [f"{n} samples outside the model's envelope ({check})" for check, n in
+                     zip(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS, new) if n]
         values = []
         for topic, stats in self.stats.items():
             values += stats.values(topic, window, now)
@@ -362,6 +374,8 @@ class SimulatorNode(Node):
         values.append(('outputs published', str(self.outputs)))
         values.append(('deck/imu inferred dropped', str(self.deck_period.dropped)))
         values += [(f'{topic} late', str(n)) for topic, n in self.late.items()]
+        values += [(f'outside envelope {check}', str(n)) for check, n in
+                   zip(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS, self.outside)]
         values.append(('callback errors', str(self.errors)))
         if self.last_error:
             values.append(('last callback error', self.last_error))
