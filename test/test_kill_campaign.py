@@ -1,0 +1,41 @@
+"""The SIGKILL campaign of ``bench/kill_campaign.py``, short: 5 kills of the monitor at random
+moments while the real-time feeder runs on; every restart finds a valid state, the damage never
+goes down, every restart gets ready, and a kill loses at most one checkpoint interval of input
+plus the time the monitor was down."""
+from pathlib import Path
+import sys
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
+import kill_campaign  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+KILLS = 5
+INTERVAL_S = 1.0
+SLACK_S = 0.5
+"""Pipeline latency and scheduling on a shared 2-core machine: the last checkpointed sample
+and the first sample counted after the restart are each a little behind the feeder."""
+
+
+def test_five_kills_lose_no_state_and_at_most_a_checkpoint_interval(ros_env, tmp_path):
+    result = kill_campaign.run_campaign(ros_env, tmp_path, KILLS, seed=1,
+                                        checkpoint_interval_s=INTERVAL_S)
+    per_kill = result['per_kill']
+    assert result['feeder']['error'] is None and not result['feeder']['exhausted']
+    assert result['corrupt_states'] == 0, result['corrupt_reasons']
+    assert result['damage_decreases'] == 0
+    assert result['restarts'] == KILLS and result['restarts_ready'] == KILLS
+    assert result['dead_before_kill'] == 0 and result['tracebacks_in_log'] == 0
+    assert result['final_exit_status'] == 0
+    assert all(e['ready_log_s'] is not None for e in per_kill)
+    # Every kill's loss is known (the restart saved the gap it recorded) and bounded.
+    assert result['lost_unresolved'] == 0, per_kill
+    for entry in per_kill:
+        assert 0 < entry['lost_s'] <= INTERVAL_S + entry['down_s'] + SLACK_S, entry
+    # The state moved on between kills, and the final state counts each restart as a gap.
+    assert [e['samples'] for e in per_kill] == sorted(e['samples'] for e in per_kill)
+    assert per_kill[-1]['samples'] > per_kill[0]['samples'] > 0
+    assert result['final_damage'] >= per_kill[-1]['damage'] > 0
+    assert result['final_gap_count'] >= KILLS
