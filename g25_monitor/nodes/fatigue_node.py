@@ -125,6 +125,16 @@ RUNTIME_PARAMETERS = frozenset({'publish_period_s', 'diagnostics_period_s', 'bas
 """Parameters that take effect at once when set while the node runs; the others are read-only."""
 
 
+def warm_up(curve):
+    """Count a few samples on an accumulator of its own: the first call of each compiled
+    function (rainflow, Miner sum) compiles it or loads it from numba's cache, which on the
+    first start after an install takes seconds that no live sample should wait."""
+    accumulator = MinerAccumulator(curve)
+    t = np.arange(8) * 0.005
+    accumulator.push(t, 1e7 * np.sin(t * 400), 1e7 * np.cos(t * 400))
+    accumulator.residue_damage
+
+
 class FatiguePipeline:
     """Accumulate admitted base-stress samples, then checkpoint when due.
 
@@ -228,6 +238,7 @@ class FatigueNode(Node):
             self, p['log_dir'] or str(own_dir / 'logs'), max_file_bytes=p['log_max_file_bytes'],
             max_file_duration_s=p['log_max_file_duration_s'], chunk_bytes=p['log_chunk_bytes'],
             flush_period_s=p['log_flush_period_s']) if p['log_enabled'] else None
+        warm_up(self.curve)  # before subscribing: no sample waits for a first compilation
         self.create_subscription(Vector3Stamped, contract.BASE_STRESS.name, self.on_base_stress,
                                  qos_profile(contract.BASE_STRESS.qos))
         self.create_service(Trigger, '~/save_state', self.on_save_state)

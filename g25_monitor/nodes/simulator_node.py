@@ -373,6 +373,7 @@ class SimulatorNode(Node):
         sim = self.stream.simulator
         values.append(('outputs published', str(self.outputs)))
         values.append(('deck/imu inferred dropped', str(self.deck_period.dropped)))
+        values.append(('deck/imu waiting (reorder window)', str(self.stream.waiting)))
         values += [(f'{topic} late', str(n)) for topic, n in self.late.items()]
         values += [(f'outside envelope {check}', str(n)) for check, n in
                    zip(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS, self.outside)]
