@@ -3,12 +3,16 @@ moments while the real-time feeder runs on; every restart finds a valid state, t
 goes down, every restart gets ready, and a kill loses at most one checkpoint interval of input
 plus the time the monitor was down."""
 from pathlib import Path
-import sys
+import importlib.util
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'bench'))
-import kill_campaign  # noqa: E402
+# The bench module by its path: bench/ on sys.path would shadow the rainflow package with
+# bench/rainflow.py for every test collected after this one.
+_SPEC = importlib.util.spec_from_file_location(
+    'kill_campaign', Path(__file__).resolve().parents[1] / 'bench' / 'kill_campaign.py')
+kill_campaign = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(kill_campaign)
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
