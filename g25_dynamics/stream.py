@@ -18,7 +18,9 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
 3. *Records*: a deck sample more than ``max_gap_s`` after the previous accepted one starts a
    new record, as does the first: the dynamics restart from the static equilibrium at the
    pose commanded so far (the joints at their targets, the wind and efforts in force), on a
-   clock that counts from that sample. Time inside a record is integer nanoseconds from its
+   clock that counts from that sample. The first record waits for the first joint command
+   (at most ``max_gap_s`` of stamp time, then it starts at the initial pose) and starts at
+   its pose. Time inside a record is integer nanoseconds from its
    first sample, so the outputs depend on stamps only through their differences.
 """
 from collections import namedtuple
@@ -108,6 +110,7 @@ class GangwayStream:
         codes = np.zeros(kinds.size, np.int64)
         columns = np.full(kinds.size, -1, np.int64)
         previous_deck_ns = self.last_ns[kernel.DECK]
+        no_pose_yet = self.last_ns[kernel.JOINTS] == _NONE
         latest = None
         if clock_ns is not None:
             latest = np.empty(kinds.size, np.int64)
@@ -132,7 +135,8 @@ class GangwayStream:
             t = (stamps_ns - self.origin_ns) * 1e-9
             return PushResult(codes, columns, np.zeros(1, bool), stamps_ns,
                               self.simulator.run_rows(t, kinds, rows), np.zeros(1, bool))
-        return self._apply(kinds, stamps_ns, rows, codes, columns, previous_deck_ns)
+        return self._apply(kinds, stamps_ns, rows, codes, columns, previous_deck_ns,
+                           no_pose_yet=no_pose_yet)
 
     def flush(self):
         """Apply every deck sample still waiting in the reorder window (the end of a bag, a
@@ -141,8 +145,10 @@ class GangwayStream:
         return self._apply(empty, empty, np.zeros((0, kernel.ROW)), empty, empty,
                            self.last_ns[kernel.DECK], flush=True)
 
-    def _apply(self, kinds, stamps_ns, rows, codes, columns, previous_deck_ns, flush=False):
-        """Rules 2 and 3 for admitted rows (``codes`` 0) in arrival order 0..n-1."""
+    def _apply(self, kinds, stamps_ns, rows, codes, columns, previous_deck_ns, flush=False,
+               no_pose_yet=False):
+        """Rules 2 and 3 for admitted rows (``codes`` 0) in arrival order 0..n-1;
+        ``no_pose_yet``: no joint command had been accepted before these rows."""
         n = kinds.size
         accepted = codes == 0
         decks = np.flatnonzero(accepted & (kinds == kernel.DECK))
@@ -163,6 +169,12 @@ class GangwayStream:
         newest = np.maximum.accumulate(np.concatenate(
             [[self.newest_ns], np.where(accepted, stamps_ns, _NONE)]))[1:]
         due = np.maximum(arrived, np.searchsorted(newest, deck_ns + self.window_ns))
+        if not self.started and no_pose_yet and deck_ns.size:
+            # The pose is unknown until the first joint command: the first record waits for
+            # one (or for max_gap_s of stamp time, then starts at the initial pose).
+            commands = np.flatnonzero(accepted & (kinds == kernel.JOINTS))
+            due = np.maximum(due, min(commands[0] if commands.size else n, np.searchsorted(
+                newest, deck_ns[0] + self.max_gap_ns)))
         if flush:
             due[:] = 0
         applied = due < max(n, 1)
@@ -194,6 +206,13 @@ class GangwayStream:
         # Per deck sample: the inputs it releases by stamp, joints before wind, by arrival;
         # then the deck sample itself.
         order = np.lexsort((arrival, kind == kernel.WIND, stamp, kind == kernel.DECK, group))
+        if run_ns.size and not self.started and (held_kinds == kernel.JOINTS).any():
+            # The first record starts at rest at the first joint command's pose, even one
+            # stamped after its first deck sample (then applied again at its stamp).
+            first = np.flatnonzero(held_kinds == kernel.JOINTS)[np.argmin(
+                seq[held_kinds == kernel.JOINTS])]
+            self.simulator.run_rows(np.zeros(1), np.array([kernel.JOINTS]),
+                                    held_rows[first:first + 1])
         outputs = self._run(kind[order], stamp[order],
                             np.concatenate([held_rows[go], deck_rows[applied]])[order],
                             deck_start[applied])

@@ -69,30 +69,35 @@ def trial_inputs(start_s, duration_s, seed=0):
 
 def offline_run(stream, events):
     """Feed ``events`` to a :class:`~g25_dynamics.stream.GangwayStream` as the simulator node
-    does (its own message converters, one push per message): the responses of the deck
-    samples (None where refused) and the refusals per reason."""
+    does (its own message converters, one push per message): per deck event, the responses
+    of the deck samples applied since the previous deck event (the reorder window and the wait
+    for a first joint command can apply them on a later message), and the refusals per
+    reason."""
     from g25_dynamics import inputs, kernel
     from g25_dynamics.simulator import Response
     from g25_monitor.nodes import simulator_node
     convert = {contract.JOINT_COMMANDS.name: (kernel.JOINTS, simulator_node.joint_row),
                contract.WIND.name: (kernel.WIND, simulator_node.wind_row),
                contract.DECK_IMU.name: (kernel.DECK, simulator_node.imu_row)}
-    responses, refused = [], {}
+    responses, refused, since = [], {}, []
     for topic, stamp, msg in events:
         kind, row_of = convert[topic]
-        out = None
+        reason = None
         try:
             result = stream.push([kind], [stamp], [row_of(msg)])
             reason = inputs.REASONS[result.codes[0] - 1] if result.codes[0] else None
-            if result.stamp_ns.size:  # stamped as rclpy gives seconds: sec + nanosec * 1e-9
-                out = Response.of(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
-                               result.outputs[-1])
+            # Stamped as rclpy gives seconds: sec + nanosec * 1e-9.
+            since += [Response.of((s // 1_000_000_000) + (s % 1_000_000_000) * 1e-9, row)
+                      for s, row in zip(result.stamp_ns.tolist(), result.outputs)]
         except inputs.Refusal as exc:
             reason = exc.reason
         if reason:
             refused[reason] = refused.get(reason, 0) + 1
         if topic == contract.DECK_IMU.name:
-            responses.append(out)
+            responses.append(since)
+            since = []
+    if responses:
+        responses[-1] += since
     return responses, refused
 
 
@@ -252,7 +257,7 @@ class Harness:
         number of events published (``stop_after`` ends early)."""
         due = 0
         base = self.count(contract.BASE_STRESS.name)
-        responses = iter(outputs_due)
+        responses = iter(outputs_due)  # per deck event: how many outputs it brings
         for n, (topic, stamp_ns, msg) in enumerate(events):
             if stop_after is not None and n >= stop_after:
                 return n
@@ -265,7 +270,7 @@ class Harness:
             wait_until(lambda: self.count(contract.BASE_STRESS.name) - base >= due - lag,
                        timeout, f'base stress {due - lag}')
             if topic == contract.DECK_IMU.name:
-                due += next(responses) is not None
+                due += next(responses)
             self.pubs[topic].publish(msg)
         wait_until(lambda: self.count(contract.BASE_STRESS.name) - base >= due, timeout,
                    f'all {due} base stress outputs (have {self.count(contract.BASE_STRESS.name) - base})')

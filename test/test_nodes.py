@@ -64,7 +64,7 @@ def with_invalid(events):
 
 def assert_outputs_equal(received, responses):
     """Received tip deflection and base stress equal the offline responses (1e-9 relative)."""
-    expected = [r for r in responses if r is not None]
+    expected = [r for event in responses for r in event]
     tip = [m for _, m in received[contract.TIP_DEFLECTION.name]]
     stress = [m for _, m in received[contract.BASE_STRESS.name]]
     assert len(tip) == len(stress) == len(expected)
@@ -140,7 +140,7 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
         responses, refused = offline_run(offline_pipeline(), seg1)
         assert refused == {'not_finite': 2, 'out_of_range': 1, 'unknown_joint': 1,
                            'stamp_backwards': 1}
-        harness.stream(seg1, responses)
+        harness.stream(seg1, [len(r) for r in responses])
         assert_outputs_equal(harness.received, responses)
         offline = fed_fatigue(MinerAccumulator(curve), harness.received)
         assert offline.governing_damage > 0
@@ -180,14 +180,15 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
 
         # SIGKILL in the middle of the next stream.
         responses2, _ = offline_run(offline_pipeline(), seg1 + seg2)
-        harness.stream(seg2, responses2[-len([e for e in seg2 if e[0] == imu]):],
+        deck_events = len([e for e in seg2 if e[0] == imu])
+        harness.stream(seg2, [len(r) for r in responses2[-deck_events:]],
                        stop_after=len(seg2) // 2)
         stale = harness.endpoints()
         monitor.send_signal(signal.SIGKILL)
         monitor.wait(10)
         shutil.copy(tmp_path / 'state.json', tmp_path / 'saved.json')
         saved = load_state(tmp_path / 'saved.json', curve)
-        seg1_outputs = sum(r is not None for r in responses)
+        seg1_outputs = sum(len(r) for r in responses)
         assert seg1_outputs < saved.samples <= seg1_outputs + len(seg2) // 2
         saved_damage = saved.governing_damage
         (bag_a,) = sorted((tmp_path / 'logs').iterdir())
@@ -204,7 +205,7 @@ def test_monitor_stream_kill_resume_and_log(ros_env, tmp_path):
         wait_until(lambda: harness.count(contract.DAMAGE.name) > 0, 20.0, 'the resumed damage')
         assert harness.last(contract.DAMAGE.name).data == saved_damage
         responses3, _ = offline_run(offline_pipeline(), seg3)
-        harness.stream(seg3, responses3, clock=True)
+        harness.stream(seg3, [len(r) for r in responses3], clock=True)
         assert_outputs_equal(harness.received, responses3)
         resumed = fed_fatigue(saved, harness.received)
         assert resumed.governing_damage > saved_damage

@@ -130,6 +130,28 @@ def test_the_reorder_window_puts_late_inputs_in_stamp_order(messages):
         assert stream.late > 100 and not np.array_equal(outputs, expected)
 
 
+def test_the_first_record_starts_at_the_first_commanded_pose():
+    """Deck samples before any joint command wait for one; the record then starts at rest at
+    its pose, though stamped after them (a monitor restarted mid-operation), not at the
+    initial pose; without any joint command it starts at the initial pose after max_gap_s."""
+    deck = inputs.deck_row([0.0, 0.0, 9.81])
+    stream = GangwayStream(PARAMS, CONFIG, POSE)  # initial pose: 16 m
+    early = stream.push([kernel.DECK] * 10, np.arange(1, 11) * 5_000_000, [deck] * 10)
+    assert not early.stamp_ns.size and not stream.started
+    late = stream.push([kernel.JOINTS, kernel.DECK], [52_000_000, 55_000_000],
+                       [inputs.joint_command_row({'telescope': 24.0}), deck])
+    assert late.stamp_ns.size == 11 and stream.records == 1
+    at_rest = GangwayStream(PARAMS, CONFIG, POSE)  # the command before the first sample
+    reference = at_rest.push([kernel.JOINTS] + [kernel.DECK] * 11,
+                             np.arange(0, 12) * 5_000_000,
+                             [inputs.joint_command_row({'telescope': 24.0})] + [deck] * 11)
+    np.testing.assert_array_equal(late.outputs, reference.outputs)
+    alone = GangwayStream(PARAMS, CONFIG, POSE)
+    quiet = alone.push([kernel.DECK] * 1200, np.arange(1, 1201) * 5_000_000, [deck] * 1200)
+    assert quiet.stamp_ns.size == 1200 and alone.simulator.joint_targets == \
+        {**POSE, 'luff': 0.0, 'slew': 0.0}
+
+
 def test_batches_of_any_size_give_the_same_outputs(messages):
     stamps, outputs, _, _ = per_message(messages)
     convert = {'deck/imu': (kernel.DECK, simulator_node.imu_row),
@@ -195,8 +217,9 @@ def test_a_gap_restarts_from_rest_at_the_pose_commanded(messages):
 def test_a_refused_message_changes_nothing_and_equal_stamps_go_joints_first():
     deck = inputs.deck_row([0.0, 0.0, 9.81])
     stream, twin = GangwayStream(PARAMS, CONFIG, POSE), GangwayStream(PARAMS, CONFIG, POSE)
-    for s in (stream, twin):
-        s.push([kernel.DECK], [10**9], [deck])
+    for s in (stream, twin):  # started: a joint command gave the pose
+        s.push([kernel.JOINTS, kernel.DECK], [10**9] * 2,
+               [inputs.joint_command_row({'telescope': 16.0}), deck])
     bad = [(kernel.DECK, 10**9, deck), (kernel.DECK, 2 * 10**9, inputs.deck_row([np.nan, 0, 0])),
            (kernel.JOINTS, 3 * 10**9, inputs.joint_command_row({'telescope': 30.0})),
            (kernel.WIND, 3 * 10**9, inputs.wind_row([1e300, 0, 0]))]

@@ -47,6 +47,7 @@ def test_inputs_overtaking_queued_deck_samples_give_the_stamp_order_stream():
     assert refused == {}
     got, refused = offline_run(pipeline(), arrived)
     assert refused == {}
+    got, expected = sum(got, []), sum(expected, [])
     assert len(got) == len(expected)
     for a, b in zip(got, expected):
         assert (a.stamp_s, a.tip_deflection_z_m, a.base_stress_x_pa, a.base_stress_z_pa) == \
@@ -68,6 +69,7 @@ def push(stream, msg):
 def test_held_inputs_are_checked_on_arrival():
     p = pipeline()
     t0 = 1_700_000_000 * 10**9
+    assert push(p, joint_msg(t0, [0.0, 0.0, 16.0])) is None  # the pose: the record starts
     assert push(p, imu_msg(t0, [0.0, 0.0, 9.81], [0.0] * 3, [0.0, 0.0, 0.0, 1.0])) is None
     ahead = t0 + 50_000_000
     for msg, reason in ((joint_msg(ahead, [1.0, 0.0, 16.0]), 'out_of_range'),
