@@ -7,7 +7,6 @@ The node runs alone (``python -m g25_monitor.nodes.fatigue_node``); this process
 import hashlib
 import json
 import math
-import os
 from pathlib import Path
 import subprocess
 import sys
