@@ -73,16 +73,21 @@ class Rig:
     def publish(self, times_s, sigma_x_pa):
         """Publish base-stress samples stamped T0 + t, paced so that none is dropped, then
         wait until the node has accumulated them all."""
-        # Two readers: the harness's own and the node's. Reliable samples sent in the moment
-        # the node's reader has not yet matched this writer back would be lost: wait a little.
-        if self.pub.get_subscription_count() < 2:
-            wait_until(lambda: self.pub.get_subscription_count() >= 2, 30.0,
-                       'the node to subscribe')
-            time.sleep(0.5)
+        def message(t, sx):
+            return Vector3Stamped(header=header(T0_NS + round(t * 1e9), 'g25_base'),
+                                  vector=Vector3(x=float(sx), y=0.0, z=0.0))
+        # Reliable samples sent before the node's reader has matched this writer back are
+        # lost: the first one is sent again until it is counted (its repeats are refused as
+        # stamp_backwards, counted there, not as samples), then the rest.
+        wait_until(lambda: self.pub.get_subscription_count() >= 2, 30.0, 'the node to subscribe')
         before = self.describe()['samples']
-        for t, sx in zip(times_s, sigma_x_pa):
-            self.pub.publish(Vector3Stamped(header=header(T0_NS + round(t * 1e9), 'g25_base'),
-                                            vector=Vector3(x=float(sx), y=0.0, z=0.0)))
+        deadline = time.monotonic() + 30.0
+        while self.describe()['samples'] == before:
+            assert time.monotonic() < deadline, 'the first sample never came through'
+            self.pub.publish(message(times_s[0], sigma_x_pa[0]))
+            time.sleep(0.2)
+        for t, sx in zip(times_s[1:], sigma_x_pa[1:]):
+            self.pub.publish(message(t, sx))
             time.sleep(0.002)
         wait_until(lambda: self.describe()['samples'] == before + len(times_s), 30.0,
                    'the node to accumulate every sample')
