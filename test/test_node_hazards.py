@@ -94,7 +94,10 @@ def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
         # The dead weight and a still deck, not 1e300; then the 3 rad/s spin (its yaw
         # acceleration) loads the boom past yield: outside the envelope, counted.
         assert np.abs(stress[:-5]).max() < 400e6
-        assert int(values['outside envelope base stress above yield']) >= 1
+        past_yield = int(np.sum(np.abs(stress).sum(axis=1) > 355e6))
+        assert past_yield >= 1
+        wait_until(lambda: counters().get('outside envelope base stress above yield')
+                   == str(past_yield), 10.0, 'the outputs past yield counted')
         assert stop(node) == 0
     finally:
         if node.poll() is None:
