@@ -260,7 +260,9 @@ def test_corrupt_state_is_refused_until_an_operator_acts(ros_env, tmp_path):
         node = start_monitor(ros_env, {**parameters, 'start_new_state': True},
                              module='g25_monitor.nodes.fatigue_node')
         try:
-            wait_until(lambda: harness.count(contract.DAMAGE.name) > 0, 30.0, 'a new damage')
+            wait_until(lambda: harness.count(contract.DAMAGE.name) > 0
+                       and harness.count(contract.REMAINING_LIFE.name) > 0, 30.0,
+                       'a new damage and remaining life')
             assert harness.last(contract.DAMAGE.name).data == 0.0
             assert harness.last(contract.REMAINING_LIFE.name).data == math.inf
         finally:
