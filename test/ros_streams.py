@@ -125,7 +125,7 @@ def wait_until(predicate, timeout, what):
     while not predicate():
         if time.monotonic() > deadline:
             raise AssertionError(f'timed out after {timeout} s waiting for {what}')
-        time.sleep(0.01)
+        time.sleep(0.001)  # a stream paced on outputs waits here once per message
 
 
 class Harness:
@@ -148,8 +148,9 @@ class Harness:
         self.pubs = {
             contract.DECK_IMU.name: self.node.create_publisher(Imu, contract.DECK_IMU.name, 50),
             contract.JOINT_COMMANDS.name: self.node.create_publisher(
-                JointState, contract.JOINT_COMMANDS.name, 10),
-            contract.WIND.name: self.node.create_publisher(Vector3Stamped, contract.WIND.name, 10),
+                JointState, contract.JOINT_COMMANDS.name, reliable),
+            contract.WIND.name: self.node.create_publisher(Vector3Stamped, contract.WIND.name,
+                                                           reliable),
         }
         self.received = {t.name: [] for t in contract.OUTPUTS}
         self.lock = threading.Lock()

@@ -6,6 +6,7 @@ sample's stamp. What happens to each message is the stream rule,
 :class:`g25_dynamics.stream.GangwayStream`, the code the offline replay runs; this node only
 turns messages into input rows, publishes and reports.
 """
+import collections
 import dataclasses
 import math
 import time
@@ -155,23 +156,51 @@ def warm_up(params, config):
 
 class SampleGaps:
     """Deck samples lost on the way (DDS drops a best-effort sample when a queue is full),
-    inferred from the stamp intervals: an interval of k nominal periods (the median of the
-    last 200 intervals) lost k - 1 samples. Intervals across a record start are not counted
-    here: the stream rule counts those as gaps."""
+    inferred from the stamps of one record.
 
-    def __init__(self, window=200):
-        self.intervals = np.zeros(window, np.int64)
-        self.seen = 0
-        self.nominal_ns = 0
+    An IMU samples on its own clock's grid and its stamps jitter about it. The grid period
+    is the span of the last ``window`` samples over the grid steps between them (jitter
+    enters only through the two ends); the grid point of the last sample is the mean, over
+    the last ``phase_samples``, of their stamps moved along the grid to it, so that its own
+    jitter is averaged out. A new sample's grid index is the grid point nearest its stamp,
+    and every index skipped is a sample lost. Single intervals would not do: two samples
+    jittered 0.3 of a period apart make an interval of 1.6 periods, a lost sample by the
+    interval rule (about 2 in 10,000 intervals at the 10 % jitter of a MEMS IMU). While a
+    record has fewer than ``first`` samples the period is too rough for that: only an
+    interval of more than 2.5 periods counts, as the whole periods it spans less one.
+    """
+
+    def __init__(self, window=200, first=20, phase_samples=8):
+        self.first, self.phase_samples = first, phase_samples
         self.dropped = 0
+        self.samples = collections.deque(maxlen=window)
+        """(stamp ns, grid index) of the last samples of the record, oldest first."""
 
-    def add(self, interval_ns):
-        if self.nominal_ns and interval_ns > 1.5 * self.nominal_ns:
-            self.dropped += int(round(interval_ns / self.nominal_ns)) - 1
-        self.intervals[self.seen % self.intervals.size] = interval_ns
-        self.seen += 1
-        if self.seen % self.intervals.size == 0:  # the median, once per window
-            self.nominal_ns = int(np.median(self.intervals))
+    def add(self, stamp_ns, new_record):
+        """Count the deck sample stamped ``stamp_ns`` (int ns); ``new_record``: it begins one
+        (the intervals across a record start are gaps, which the stream rule counts)."""
+        if new_record:
+            self.samples.clear()
+            index = 0
+        else:
+            steps = self._steps(stamp_ns)
+            index = self.samples[-1][1] + steps
+            self.dropped += steps - 1
+        self.samples.append((stamp_ns, index))
+
+    def _steps(self, stamp_ns):
+        """Grid steps from the last sample to one stamped ``stamp_ns``, at least 1."""
+        (first_stamp, first_index), (last_stamp, last_index) = self.samples[0], self.samples[-1]
+        if last_index == first_index:
+            return 1
+        period = (last_stamp - first_stamp) / (last_index - first_index)
+        if len(self.samples) < self.first:
+            interval = (stamp_ns - last_stamp) / period
+            return max(1, round(interval)) if interval > 2.5 else 1
+        recent = [self.samples[-k] for k in range(1, self.phase_samples + 1)]
+        phase = sum((stamp - last_stamp) - (index - last_index) * period
+                    for stamp, index in recent) / len(recent)
+        return max(1, round((stamp_ns - last_stamp - phase) / period))
 
 
 class SimulatorNode(Node):
@@ -206,7 +235,7 @@ class SimulatorNode(Node):
         self.response = None
         """The latest response (every deck sample, published or not)."""
         self.errors, self.window_errors, self.last_error = 0, 0, None
-        self.deck_period = SampleGaps()
+        self.deck_gaps = SampleGaps()
         self.late = {t.name: 0 for t in contract.INPUTS}
         self.gravity = params.loads.gravity_m_s2
         self.outside = np.zeros(len(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS), np.int64)
@@ -272,8 +301,7 @@ class SimulatorNode(Node):
         stats.last_stamp = msg.header.stamp
         self.late[topic] += int(result.late[0])
         if kind == kernel.DECK:
-            if 0 < stamp - previous <= self.stream.max_gap_ns:
-                self.deck_period.add(stamp - previous)
+            self.deck_gaps.add(stamp, not 0 < stamp - previous <= self.stream.max_gap_ns)
             self.outside[:2] += envelope.inputs_outside(row, self.gravity)[0]
         self._publish(result)
 
@@ -372,7 +400,7 @@ class SimulatorNode(Node):
                    for topic, sub in self.inputs.items()]
         sim = self.stream.simulator
         values.append(('outputs published', str(self.outputs)))
-        values.append(('deck/imu inferred dropped', str(self.deck_period.dropped)))
+        values.append(('deck/imu inferred dropped', str(self.deck_gaps.dropped)))
         values.append(('deck/imu waiting (reorder window)', str(self.stream.waiting)))
         values += [(f'{topic} late', str(n)) for topic, n in self.late.items()]
         values += [(f'outside envelope {check}', str(n)) for check, n in
