@@ -51,13 +51,18 @@ def test_bad_start_up_parameter_is_one_fatal_line(ros_env, tmp_path, executable,
 
 @pytest.mark.parametrize('executable', sorted(MODULES))
 def test_sigint_exits_0(ros_env, tmp_path, executable):
-    """SIGINT at several moments of the spin (the node has logged its start): status 0 and no
-    traceback each time (it was 1 with an EventsExecutor RuntimeError now and then)."""
+    """SIGINT at several moments of the spin (the node has logged its start), its timers
+    publishing every 0.1 s: status 0, no traceback and no FATAL or ERROR line each time (it
+    was 1 with an EventsExecutor RuntimeError now and then, and then a FATAL 'publisher's
+    context is invalid' from a timer that the signal caught publishing, 1 stop in 11)."""
+    fast = ['-p', 'diagnostics_period_s:=0.1']
+    if executable != 'simulator_node':
+        fast += ['-p', 'publish_period_s:=0.1']
     for n, delay in enumerate((1.5, 1.8, 2.6, 3.3, 4.1)):  # construction over by then
         log = tmp_path / f'{executable}_{n}.log'
         with open(log, 'wb') as out:
             process = subprocess.Popen(
-                run(ros_env, executable, ['-p', 'diagnostics_period_s:=0.1'], tmp_path),
+                run(ros_env, executable, fast, tmp_path),
                 env=ros_env, stdout=out, stderr=subprocess.STDOUT)
             wait_until(lambda: '[INFO]' in log.read_text() or process.poll() is not None,
                        60.0, 'the node to start')
@@ -66,3 +71,4 @@ def test_sigint_exits_0(ros_env, tmp_path, executable):
         text = log.read_text()
         assert status == 0, f'after {delay} s: {text}'
         assert 'Traceback' not in text, text
+        assert '[FATAL]' not in text and '[ERROR]' not in text, text

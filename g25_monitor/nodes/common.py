@@ -1,5 +1,6 @@
 """What the nodes share: parameter declaration, QoS, input counters and the spin loop."""
 import re
+import signal
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -10,6 +11,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.signals import uninstall_signal_handlers
 from std_msgs.msg import Header
 from threadpoolctl import threadpool_limits
 import yaml
@@ -286,13 +288,13 @@ def spin(*nodes):
 
     The EventsExecutor takes each message as DDS delivers it, in arrival order, instead of
     rebuilding a wait set of every subscription, timer and service per message: half the CPU
-    of the SingleThreadedExecutor at 200 Hz. Its ``spin()`` of this rclpy does not return on
-    SIGINT, so it is spun once at a time while the context is valid. The signal shuts the
-    context down under a ``spin_once`` in progress, which then raises RuntimeError (or
-    ExternalShutdownException): once the context is no longer valid that is the normal end,
-    and the executable exits 0. BLAS runs on one thread meanwhile: the per-message linear
-    algebra is tiny, and after each of the simulator's occasional refactorizations OpenBLAS's
-    idle worker threads would spin (6 % of a core).
+    of the SingleThreadedExecutor at 200 Hz. It is spun once at a time (its ``spin()`` of this
+    rclpy does not return on SIGINT). While it spins, SIGINT and SIGTERM only ask the loop
+    to end after the callback in progress: rclpy's own handlers would shut the context down
+    under that callback, and its publish would fail (a FATAL line on a clean stop). The
+    caller then saves and destroys its nodes on a valid context. BLAS runs on one thread
+    meanwhile: the per-message linear algebra is tiny, and after each of the simulator's
+    occasional refactorizations OpenBLAS's idle worker threads would spin (6 % of a core).
 
     First, with every node of the process declared, the parameters given that none of them
     takes are refused (:func:`check_unknown_parameters`).
@@ -301,20 +303,48 @@ def spin(*nodes):
     executor = EventsExecutor()
     for node in nodes:
         executor.add_node(node)
+    stop = []
+    uninstall_signal_handlers()
+    for sig in (signal.SIGINT, signal.SIGTERM):  # and so while the caller saves, too
+        signal.signal(sig, lambda signum, frame: stop.append(signum))
     try:
         with threadpool_limits(limits=1, user_api='blas'):
-            while rclpy.ok():
+            while rclpy.ok() and not stop:
                 try:
-                    executor.spin_once(timeout_sec=1.0)
-                except RuntimeError:
+                    executor.spin_once(timeout_sec=0.1)
+                except RuntimeError:  # the context shut down by another thread
                     if rclpy.ok():
                         raise
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
+        executor.shutdown()
+
+
+def run(factories, args=None):
+    """The executables' ``main``: rclpy.init, make the nodes (``factories``, in order), spin
+    them together, then shut each down (its ``shutdown()``, if any: the fatigue node saves)
+    and destroy it. SIGINT or SIGTERM while the nodes are made (a first start compiles) ends
+    the process quietly; a bad start-up parameter is :class:`ParameterError` (exit 2)."""
+    rclpy.init(args=args)
+    nodes = []
+    try:
         try:
-            executor.shutdown()
-        except RuntimeError:
+            for make in factories:
+                nodes.append(make())
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return
+        except Exception:
             if rclpy.ok():
                 raise
-
+            return  # the context was shut down under us by the signal
+        try:
+            spin(*nodes)
+        finally:
+            for node in nodes:
+                if hasattr(node, 'shutdown'):
+                    node.shutdown()
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -46,7 +46,6 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 import numpy as np
@@ -59,7 +58,7 @@ from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import Checkpointer, StateFileError, StateLock, StateLocked, load_state
 from g25_io import contract
 from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
-                                     spin, stamp_ns)
+                                     run, stamp_ns)
 from g25_monitor.nodes.recorder import Recorder
 
 STRESS_KIND = np.array([inputs.STRESS])
@@ -485,14 +484,7 @@ class FatigueNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = FatigueNode()
-    try:
-        spin(node)
-    finally:
-        node.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run([FatigueNode], args)
 
 
 if __name__ == '__main__':

@@ -7,35 +7,13 @@ during start-up); the fatigue state is saved and the MCAP log closed on the way 
 start-up parameter is one FATAL log line and exit status 2
 (:class:`g25_monitor.nodes.common.ParameterError`).
 """
-import rclpy
-
-from g25_monitor.nodes.common import ParameterError, spin
+from g25_monitor.nodes.common import run
 from g25_monitor.nodes.fatigue_node import FatigueNode
 from g25_monitor.nodes.simulator_node import SimulatorNode
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    simulator = fatigue = None
-    try:
-        try:
-            simulator = SimulatorNode()
-            fatigue = FatigueNode()
-        except ParameterError:
-            raise
-        except Exception:
-            if rclpy.ok():
-                raise
-            return  # SIGINT or SIGTERM while starting: the context was shut down under us
-        try:
-            spin(simulator, fatigue)
-        finally:
-            fatigue.shutdown()
-    finally:
-        for node in (simulator, fatigue):
-            if node is not None:
-                node.destroy_node()
-        rclpy.try_shutdown()
+    run([SimulatorNode, FatigueNode], args)
 
 
 if __name__ == '__main__':

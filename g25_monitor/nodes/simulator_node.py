@@ -14,7 +14,6 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
@@ -28,7 +27,7 @@ from g25_dynamics.transitions import prepare_transitions
 from g25_io import contract
 from g25_io.params_file import load_params
 from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
-                                     qos_overridable, spin, stamp_ns)
+                                     qos_overridable, run, stamp_ns)
 
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
 """Edges of the deck callback time histogram since start (ms): 1 us to 10 s, 4 % per bin."""
@@ -447,13 +446,7 @@ class SimulatorNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = SimulatorNode()
-    try:
-        spin(node)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run([SimulatorNode], args)
 
 
 if __name__ == '__main__':
