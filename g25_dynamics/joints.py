@@ -31,3 +31,23 @@ def drive_step(position, velocity, target, rate, max_acceleration, dt):
     if (target - new_position) * error < 0:
         return target, 0.0, -velocity / dt
     return new_position, new_velocity, change / dt
+
+
+def tracking_state(target, rate, interval_s, rate_limit, max_acceleration):
+    """Steady motion of a drive (:func:`drive_step`) that follows commands moving at ``rate``
+    (rad/s or m/s), issued ``interval_s`` (s) apart, as the latest one, ``target``, applies:
+    returns (position, velocity).
+
+    The commands are a staircase that lags the motion it samples by half a step, |v| Δ/2, on
+    average; the drive follows it a braking distance v²/(2a) behind, where the speed it
+    wants, sqrt(2 a e), is v. So it runs at v, v²/(2a) + |v| Δ/2 behind the latest command.
+    That holds while it cannot finish a step within one interval: from rest to rest a step
+    |v| Δ takes 2 sqrt(|v| Δ / a), longer than Δ when |v| > a Δ / 4. Slower, the drive stops
+    on every command, and it is at rest on ``target``. A rate above ``rate_limit`` is cut to
+    it (the drive cannot go faster).
+    """
+    v = min(max(rate, -rate_limit), rate_limit)
+    if not (interval_s > 0.0 and abs(v) > 0.25 * max_acceleration * interval_s):
+        return target, 0.0
+    lag = v * v / (2.0 * max_acceleration) + 0.5 * abs(v) * interval_s
+    return target - math.copysign(lag, v), v

@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from g25_dynamics import inputs, kernel, transitions
-from g25_dynamics.joints import JOINT_NAMES
+from g25_dynamics.joints import JOINT_NAMES, tracking_state
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,22 @@ class Simulator:
     tip_force_n : float
         Vertical force at the tip in the initial state (N, negative down), e.g. a test mass.
     wind : sequence of 3 float
-        Wind velocity in ``deck`` (m/s) in the initial state.
+        Wind velocity in ``deck`` (m/s) in the initial state; its steady drag is in the
+        initial static equilibrium.
+    joint_rates : dict, optional
+        ``{joint: (rate, interval_s)}``: the joint commands before the start moved the joint
+        at ``rate`` (rad/s, m/s), commands ``interval_s`` (s) apart. A kinematic drive then
+        starts in the steady motion of following them
+        (:func:`g25_dynamics.joints.tracking_state`), behind its initial joint, which stays
+        its target; the initial state is the static equilibrium there (a constant rate loads
+        the structure no more than rest does). Without it, or for a torque-driven joint, the
+        drive starts at rest on its target.
+    deck_sample : ndarray (ROW,), optional
+        The deck sample the record starts with (:func:`g25_dynamics.inputs.deck_row`): the
+        initial static equilibrium includes its acceleration (the specific force less its
+        gravity reading; vessel motion is slow beside the gangway's modes, so the structure
+        follows it quasi-statically) and the dead weight its gravity reading. Without it the
+        deck is level and at rest.
 
     Joint commands and wind apply from the simulator's current time; deck samples are
     interpolated linearly between their times. Every input is checked first
@@ -131,7 +146,7 @@ class Simulator:
     """
 
     def __init__(self, params, config=SimulatorConfig(), initial_joints=None, tip_force_n=0.0,
-                 wind=(0.0, 0.0, 0.0)):
+                 wind=(0.0, 0.0, 0.0), joint_rates=None, deck_sample=None):
         if config.luff_drive not in ('kinematic', 'torque') or \
                 config.slew_drive not in ('kinematic', 'torque'):
             raise ValueError('luff_drive and slew_drive must be "kinematic" or "torque"')
@@ -155,7 +170,9 @@ class Simulator:
                                    for p in self.grid.vertical]),
                          np.array([b.slew_inertia_kg_m2 + p.rotation_inertia
                                    for p in self.grid.horizontal]))
-        index = self.grid.index(joints['telescope'])
+        targets = np.array([joints[n] for n in JOINT_NAMES])
+        positions, velocities = self._drive_motion(targets, joint_rates or {})
+        index = self.grid.index(positions[2])
         wind_params = params.wind
         drag_factor = 0.5 * wind_params.air_density_kg_m3 * wind_params.drag_coefficient * \
             wind_params.exposed_width_m
@@ -173,7 +190,8 @@ class Simulator:
             dead_weight=config.dead_weight, luff_drive_torque=j.luff_torque_n_m,
             slew_drive_torque=j.slew_torque_n_m)
         drives = np.zeros((6, 3))
-        drives[kernel.POSITION] = drives[kernel.TARGET] = [joints[n] for n in JOINT_NAMES]
+        drives[kernel.POSITION], drives[kernel.VELOCITY] = positions, velocities
+        drives[kernel.TARGET] = targets
         drives[kernel.RATE] = [j.luff_rate_rad_s, j.slew_rate_rad_s,
                                params.extension.telescope_speed_m_s]
         drives[kernel.MAX_ACCELERATION] = [j.luff_torque_n_m / self._inertia[0][index],
@@ -183,20 +201,34 @@ class Simulator:
         deck[kernel.PREVIOUS_FORCE] = deck[kernel.FORCE] = deck[kernel.GRAVITY] = [0.0, 0.0, g]
         deck[kernel.WIND_VELOCITY] = inputs.wind_row(wind)[:3]
         inputs.check_row(kernel.WIND, inputs.wind_row(wind), self.bounds)
-        v_loads, h_loads = self._static_loads(tip_force_n)
+        if deck_sample is not None:
+            # The readings the first deck sample brings (applying it again at time 0
+            # changes nothing), so that the first output is that of the record's deck.
+            row = np.asarray(deck_sample, dtype=float)
+            inputs.check_row(kernel.DECK, row, self.bounds)
+            given = int(row[kernel.DECK_GIVEN])
+            deck[kernel.PREVIOUS_FORCE] = deck[kernel.FORCE] = row[0:3]
+            if given & kernel.OMEGA_GIVEN:
+                deck[kernel.ANGULAR_VELOCITY] = row[3:6]
+            if given & kernel.ORIENTATION_GIVEN:
+                deck[kernel.GRAVITY] = kernel.gravity_reading(row[6:10], g)
+        v_loads, h_loads = self._static_loads(tip_force_n, positions, deck)
         self.state = kernel.KernelState(
             steps=np.zeros(1, dtype=np.int64), grid_index=np.array([index]),
             awaiting_deck=np.ones(1, dtype=np.int64), deck_time_s=np.zeros(2),
             tip_force_n=np.array([float(tip_force_n)]), efforts=np.zeros(2), drives=drives,
             deck=deck,
-            z_vertical=self.vertical.static_state(index, v_loads, joints['luff']),
-            z_horizontal=self.horizontal.static_state(index, h_loads, joints['slew']),
+            z_vertical=self.vertical.static_state(index, v_loads, positions[0]),
+            z_horizontal=self.horizontal.static_state(index, h_loads, positions[1]),
             last=np.zeros(kernel.OUTPUTS))
         self._loads = (np.zeros(self.vertical.B.shape[2]), np.zeros(self.horizontal.B.shape[2]))
         self._loads[0][:v_loads.size], self._loads[1][:h_loads.size] = v_loads, h_loads
         self._pending = None
         self._tables_key, self._entry = None, None
         kernel.respond(self.state, self.options, *self._tables(), *self._loads)
+        # The compiled loop looked up now (compiled, or loaded from numba's cache, once per
+        # process): a record's first input never waits for it, even before any has run.
+        self.run_rows(np.zeros(0), np.zeros(0, np.int64), np.zeros((0, kernel.ROW)))
 
     # -- state ------------------------------------------------------------------------------
 
@@ -234,13 +266,48 @@ class Simulator:
         """The :class:`Response` at the time reached."""
         return Response.of(self.time_s, self.state.last)
 
-    def _static_loads(self, tip_force_n):
-        """Dynamic load scalars of the initial state: deck at rest, no wind, joints still.
+    def _drive_motion(self, targets, joint_rates):
+        """Initial drive positions and velocities (rad, m; rad/s, m/s) for ``targets`` and
+        ``joint_rates`` (see the class docstring); positions kept inside the joint ranges."""
+        j, b = self.params.joints, self.params.base
+        index = self.grid.index(targets[2])
+        limits = (j.luff_rate_rad_s, j.slew_rate_rad_s,
+                  self.params.extension.telescope_speed_m_s)
+        accelerations = (j.luff_torque_n_m / (b.luff_inertia_kg_m2
+                                              + self.grid.vertical[index].rotation_inertia),
+                         j.slew_torque_n_m / (b.slew_inertia_kg_m2
+                                              + self.grid.horizontal[index].rotation_inertia),
+                         j.telescope_acceleration_m_s2)
+        torque_driven = (self.config.luff_drive == 'torque', self.config.slew_drive == 'torque',
+                         False)
+        positions, velocities = targets.astype(float), np.zeros(3)
+        for k, name in enumerate(JOINT_NAMES):
+            if name in joint_rates and not torque_driven[k]:
+                rate, interval_s = joint_rates[name]
+                position, velocities[k] = tracking_state(targets[k], float(rate),
+                                                         float(interval_s), limits[k],
+                                                         accelerations[k])
+                positions[k] = min(max(position, self.bounds.joint_low[k]),
+                                   self.bounds.joint_high[k])
+        return positions, velocities
+
+    def _static_loads(self, tip_force_n, positions, deck):
+        """Dynamic load scalars of the initial state at drive ``positions`` (rad, rad, m)
+        under the ``deck`` readings (kernel layout): the deck's acceleration (its specific
+        force less its gravity reading, m/s^2) and the steady wind drag, both in the boom
+        axes as the kernel forms them, and the tip force; no angular acceleration (the drives
+        at rest or at a steady rate, the deck's rate held).
 
         Gravity is not among them: its response is added statically (dead weight).
         """
-        v = [0.0, 0.0, tip_force_n] + ([0.0] if self.vertical.torque_driven else [])
-        h = [0.0, 0.0, 0.0, 0.0] + ([0.0] if self.horizontal.torque_driven else [])
+        axes = kernel.boom_axes(positions[0], positions[1])
+        acceleration = deck[kernel.FORCE] - deck[kernel.GRAVITY]
+        normal = float(deck[kernel.WIND_VELOCITY] @ axes[0])
+        v = [-float(acceleration @ axes[2]), 0.0, tip_force_n] + \
+            ([0.0] if self.vertical.torque_driven else [])
+        h = [-float(acceleration @ axes[0]), 0.0,
+             self.options.drag_factor * normal * abs(normal), 0.0] + \
+            ([0.0] if self.horizontal.torque_driven else [])
         return np.array(v), np.array(h)
 
     def _tables(self):
@@ -263,12 +330,14 @@ class Simulator:
             self._entry = kernel.advance_samples.compile(signature)
         return self._entry
 
-    def restarted(self):
+    def restarted(self, joint_rates=None, deck_sample=None):
         """A new record (:mod:`g25_dynamics.stream`): the static equilibrium at the pose
-        commanded (the drives at their targets) with the wind, tip force and efforts in force,
-        at time 0."""
+        commanded (the drives on their targets, or in the steady motion ``joint_rates``
+        describes, see the class docstring) with the wind, tip force and efforts in force,
+        at time 0; ``deck_sample``: the record's first deck sample (its acceleration in the
+        equilibrium, see the class docstring)."""
         sim = Simulator(self.params, self.config, self.joint_targets, self.tip_force_n,
-                        self.wind)
+                        self.wind, joint_rates, deck_sample)
         sim.state.efforts[:] = self.state.efforts
         return sim
 

@@ -17,17 +17,24 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    applied before the next deck sample and counted ``late``.
 3. *Records*: a deck sample more than ``max_gap_s`` after the previous accepted one starts a
    new record, as does the first: the dynamics restart from the static equilibrium at the
-   pose commanded so far (the joints at their targets, the wind and efforts in force), on a
-   clock that counts from that sample. The first record waits for the first joint command
-   (at most ``max_gap_s`` of stamp time, then it starts at the initial pose) and starts at
-   its pose. Time inside a record is integer nanoseconds from its
-   first sample, so the outputs depend on stamps only through their differences.
+   pose commanded so far (the joints at their targets, the wind and efforts in force, the
+   deck as that sample reads it), on a clock that counts from that sample. A joint that its
+   last two commands move (at the rate of their difference, the later one at most two of
+   their intervals before the record starts) starts in the steady motion of its drive
+   following them (:func:`g25_dynamics.joints.tracking_state`), not at rest: a drive
+   started at rest under a moving command would catch up at full torque, a load the gangway
+   never felt. The first record waits for the first two joint commands (at most
+   ``max_gap_s`` of stamp time; then it starts with what came, at the initial pose if
+   nothing did) and starts at the first one's pose. Time inside a record is integer
+   nanoseconds from its first sample, so the outputs depend on stamps only through their
+   differences.
 """
 from collections import namedtuple
 
 import numpy as np
 
 from g25_dynamics import inputs, kernel
+from g25_dynamics.joints import JOINT_NAMES
 from g25_dynamics.simulator import Simulator
 
 PushResult = namedtuple('PushResult', ['codes', 'columns', 'late', 'stamp_ns', 'outputs',
@@ -79,6 +86,11 @@ class GangwayStream:
         self.origin_ns = None
         """Stamp of the current record's first deck sample (int ns); None before it."""
         self.records = 0
+        self._commands = (np.full((2, 3), _NONE), np.zeros((2, 3)))
+        """Per joint the last two commands applied that name it: stamps (int ns, oldest
+        first; _NONE where none) and positions (rad, m)."""
+        self._joint_commands = 0
+        """Joint commands accepted so far, counted up to 2 (the first record waits for two)."""
         self._held = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64),
                       np.zeros((0, kernel.ROW)))
         """Admitted joint commands and wind samples not yet applied: arrival sequence (< 0,
@@ -110,7 +122,7 @@ class GangwayStream:
         codes = np.zeros(kinds.size, np.int64)
         columns = np.full(kinds.size, -1, np.int64)
         previous_deck_ns = self.last_ns[kernel.DECK]
-        no_pose_yet = self.last_ns[kernel.JOINTS] == _NONE
+        commands_before = self._joint_commands
         latest = None
         if clock_ns is not None:
             latest = np.empty(kinds.size, np.int64)
@@ -127,6 +139,8 @@ class GangwayStream:
                          fresh_columns, None if latest is None else latest[fresh])
             codes[fresh], columns[fresh] = fresh_codes, fresh_columns
         accepted = codes == 0
+        self._joint_commands = min(2, commands_before + int(np.count_nonzero(
+            accepted & (kinds == kernel.JOINTS))))
         if (kinds.size == 1 and accepted[0] and kinds[0] == kernel.DECK and self.started
                 and not self.window_ns and not self._held[0].size
                 and stamps_ns[0] - previous_deck_ns <= self.max_gap_ns):
@@ -136,19 +150,19 @@ class GangwayStream:
             return PushResult(codes, columns, np.zeros(1, bool), stamps_ns,
                               self.simulator.run_rows(t, kinds, rows), np.zeros(1, bool))
         return self._apply(kinds, stamps_ns, rows, codes, columns, previous_deck_ns,
-                           no_pose_yet=no_pose_yet)
+                           commands_before=commands_before)
 
     def flush(self):
         """Apply every deck sample still waiting in the reorder window (the end of a bag, a
         node's input gone quiet); returns the :class:`PushResult` of no input rows."""
         empty = np.zeros(0, np.int64)
         return self._apply(empty, empty, np.zeros((0, kernel.ROW)), empty, empty,
-                           self.last_ns[kernel.DECK], flush=True)
+                           self.last_ns[kernel.DECK], flush=True, commands_before=2)
 
     def _apply(self, kinds, stamps_ns, rows, codes, columns, previous_deck_ns, flush=False,
-               no_pose_yet=False):
+               commands_before=2):
         """Rules 2 and 3 for admitted rows (``codes`` 0) in arrival order 0..n-1;
-        ``no_pose_yet``: no joint command had been accepted before these rows."""
+        ``commands_before``: joint commands accepted before these rows (counted up to 2)."""
         n = kinds.size
         accepted = codes == 0
         decks = np.flatnonzero(accepted & (kinds == kernel.DECK))
@@ -169,11 +183,13 @@ class GangwayStream:
         newest = np.maximum.accumulate(np.concatenate(
             [[self.newest_ns], np.where(accepted, stamps_ns, _NONE)]))[1:]
         due = np.maximum(arrived, np.searchsorted(newest, deck_ns + self.window_ns))
-        if not self.started and no_pose_yet and deck_ns.size:
-            # The pose is unknown until the first joint command: the first record waits for
-            # one (or for max_gap_s of stamp time, then starts at the initial pose).
+        needed = 2 - commands_before
+        if not self.started and needed > 0 and deck_ns.size:
+            # The pose is unknown until the first joint command and its motion until the
+            # second: the first record waits for two (or for max_gap_s of stamp time).
             commands = np.flatnonzero(accepted & (kinds == kernel.JOINTS))
-            due = np.maximum(due, min(commands[0] if commands.size else n, np.searchsorted(
+            arrival = commands[needed - 1] if commands.size >= needed else n
+            due = np.maximum(due, min(arrival, np.searchsorted(
                 newest, deck_ns[0] + self.max_gap_ns)))
         if flush:
             due[:] = 0
@@ -207,12 +223,14 @@ class GangwayStream:
         # then the deck sample itself.
         order = np.lexsort((arrival, kind == kernel.WIND, stamp, kind == kernel.DECK, group))
         if run_ns.size and not self.started and (held_kinds == kernel.JOINTS).any():
-            # The first record starts at rest at the first joint command's pose, even one
-            # stamped after its first deck sample (then applied again at its stamp).
-            first = np.flatnonzero(held_kinds == kernel.JOINTS)[np.argmin(
-                seq[held_kinds == kernel.JOINTS])]
+            # The first record starts at the first joint command's pose, even one stamped
+            # after its first deck sample (then applied again at its stamp).
+            joints = np.flatnonzero(held_kinds == kernel.JOINTS)
+            joints = joints[np.argsort(seq[joints], kind='stable')]
             self.simulator.run_rows(np.zeros(1), np.array([kernel.JOINTS]),
-                                    held_rows[first:first + 1])
+                                    held_rows[joints[:1]])
+            # Its motion: from the first two (by arrival, so in stamp order).
+            self._remember(held_ns[joints[:2]], held_rows[joints[:2]])
         outputs = self._run(kind[order], stamp[order],
                             np.concatenate([held_rows[go], deck_rows[applied]])[order],
                             deck_start[applied])
@@ -232,14 +250,49 @@ class GangwayStream:
             if lo == hi:
                 continue
             if lo in starts:
-                self.simulator = self.simulator.restarted()
                 self.origin_ns = int(stamps_ns[lo])
+                self.simulator = self.simulator.restarted(self._joint_rates(self.origin_ns),
+                                                          rows[lo])
                 self.records += 1
             # Joint and wind rows apply from the time reached: their stamps play no part.
             t = np.where(kinds[lo:hi] == kernel.DECK,
                          (stamps_ns[lo:hi] - (self.origin_ns or 0)) * 1e-9, 0.0)
             out = self.simulator.run_rows(t, kinds[lo:hi], rows[lo:hi])
+            commands = lo + np.flatnonzero(kinds[lo:hi] == kernel.JOINTS)
+            self._remember(stamps_ns[commands], rows[commands])
             mine = kinds[lo:hi] == kernel.DECK
             outputs[written:written + mine.sum()] = out[mine]
             written += mine.sum()
         return outputs
+
+    def _remember(self, stamps_ns, rows):
+        """Keep per joint the last two commands naming it, of joint rows in stamp order (a
+        command at the stamp of the one kept replaces it; an earlier one is passed over)."""
+        kept_ns, kept = self._commands
+        given = rows[:, kernel.JOINT_GIVEN].astype(np.int64) if rows.size else np.zeros(0, int)
+        for j in range(len(JOINT_NAMES)):
+            named = (given >> j) & 1 == 1
+            if not named.any():
+                continue
+            ns = np.concatenate([kept_ns[:, j], stamps_ns[named]])
+            values = np.concatenate([kept[:, j], rows[named, j]])
+            keep = (ns != _NONE) & (ns >= np.maximum.accumulate(ns))
+            ns, values = ns[keep], values[keep]
+            last = np.append(ns[1:] != ns[:-1], True)  # the last of equal stamps
+            ns, values = ns[last][-2:], values[last][-2:]
+            kept_ns[:, j], kept[:, j] = _NONE, 0.0
+            kept_ns[2 - ns.size:, j], kept[2 - ns.size:, j] = ns, values
+
+    def _joint_rates(self, start_ns):
+        """``{joint: (rate, interval_s)}`` of the last two commands of each joint, for a record
+        starting at ``start_ns``; a joint whose later command is more than two of their
+        intervals before the start is left out (its commands stopped: the motion ended)."""
+        kept_ns, kept = self._commands
+        rates = {}
+        for j, name in enumerate(JOINT_NAMES):
+            earlier, later = int(kept_ns[0, j]), int(kept_ns[1, j])
+            if earlier == _NONE or start_ns - later > 2 * (later - earlier):
+                continue
+            interval_s = (later - earlier) * 1e-9
+            rates[name] = ((kept[1, j] - kept[0, j]) / interval_s, interval_s)
+        return rates

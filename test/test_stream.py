@@ -131,21 +131,33 @@ def test_the_reorder_window_puts_late_inputs_in_stamp_order(messages):
 
 
 def test_the_first_record_starts_at_the_first_commanded_pose():
-    """Deck samples before any joint command wait for one; the record then starts at rest at
-    its pose, though stamped after them (a monitor restarted mid-operation), not at the
-    initial pose; without any joint command it starts at the initial pose after max_gap_s."""
+    """Deck samples before any joint command wait for two (the pose, and its motion); the
+    record then starts at the first one's pose, though stamped after them (a monitor
+    restarted mid-operation), not at the initial pose; with one command it starts at that
+    pose after max_gap_s, without any at the initial pose."""
     deck = inputs.deck_row([0.0, 0.0, 9.81])
+    command = inputs.joint_command_row({'telescope': 24.0})
     stream = GangwayStream(PARAMS, CONFIG, POSE)  # initial pose: 16 m
     early = stream.push([kernel.DECK] * 10, np.arange(1, 11) * 5_000_000, [deck] * 10)
     assert not early.stamp_ns.size and not stream.started
-    late = stream.push([kernel.JOINTS, kernel.DECK], [52_000_000, 55_000_000],
-                       [inputs.joint_command_row({'telescope': 24.0}), deck])
-    assert late.stamp_ns.size == 11 and stream.records == 1
-    at_rest = GangwayStream(PARAMS, CONFIG, POSE)  # the command before the first sample
-    reference = at_rest.push([kernel.JOINTS] + [kernel.DECK] * 11,
-                             np.arange(0, 12) * 5_000_000,
-                             [inputs.joint_command_row({'telescope': 24.0})] + [deck] * 11)
+    one = stream.push([kernel.JOINTS, kernel.DECK], [52_000_000, 55_000_000], [command, deck])
+    assert not one.stamp_ns.size and not stream.started
+    late = stream.push([kernel.JOINTS, kernel.DECK], [102_000_000, 105_000_000],
+                       [command, deck])
+    assert late.stamp_ns.size == 12 and stream.records == 1
+    at_rest = GangwayStream(PARAMS, CONFIG, POSE)  # the commands before the first sample
+    reference = at_rest.push([kernel.JOINTS] * 2 + [kernel.DECK] * 12,
+                             np.concatenate([[0, 1], np.arange(0, 12) * 5_000_000]),
+                             [command] * 2 + [deck] * 12)
     np.testing.assert_array_equal(late.outputs, reference.outputs)
+    single = GangwayStream(PARAMS, CONFIG, POSE)
+    wait = single.push([kernel.JOINTS] + [kernel.DECK] * 999,
+                       np.concatenate([[0], np.arange(1, 1000) * 5_000_000]),
+                       [command] + [deck] * 999)
+    assert not wait.stamp_ns.size  # the deck stamps span less than max_gap_s
+    waited = single.push([kernel.DECK] * 201, np.arange(1000, 1201) * 5_000_000, [deck] * 201)
+    assert waited.stamp_ns.size == 1200 and single.simulator.joint_targets['telescope'] == 24.0
+    np.testing.assert_array_equal(waited.outputs[:12], reference.outputs)
     alone = GangwayStream(PARAMS, CONFIG, POSE)
     quiet = alone.push([kernel.DECK] * 1200, np.arange(1, 1201) * 5_000_000, [deck] * 1200)
     assert quiet.stamp_ns.size == 1200 and alone.simulator.joint_targets == \
@@ -217,9 +229,10 @@ def test_a_gap_restarts_from_rest_at_the_pose_commanded(messages):
 def test_a_refused_message_changes_nothing_and_equal_stamps_go_joints_first():
     deck = inputs.deck_row([0.0, 0.0, 9.81])
     stream, twin = GangwayStream(PARAMS, CONFIG, POSE), GangwayStream(PARAMS, CONFIG, POSE)
-    for s in (stream, twin):  # started: a joint command gave the pose
-        s.push([kernel.JOINTS, kernel.DECK], [10**9] * 2,
-               [inputs.joint_command_row({'telescope': 16.0}), deck])
+    for s in (stream, twin):  # started: two joint commands gave the pose and its motion
+        s.push([kernel.JOINTS, kernel.JOINTS, kernel.DECK], [10**9 - 50_000_000, 10**9, 10**9],
+               [inputs.joint_command_row({'telescope': 16.0})] * 2 + [deck])
+        assert s.started
     bad = [(kernel.DECK, 10**9, deck), (kernel.DECK, 2 * 10**9, inputs.deck_row([np.nan, 0, 0])),
            (kernel.JOINTS, 3 * 10**9, inputs.joint_command_row({'telescope': 30.0})),
            (kernel.WIND, 3 * 10**9, inputs.wind_row([1e300, 0, 0]))]

@@ -1,0 +1,172 @@
+"""A restart of the monitor (a SIGKILL and a new process, as ``bench/kill_campaign.py`` does
+live) loses the dynamic state of the gangway, and nothing else: its outputs after the restart
+stay within the uninterrupted run's own dynamic range, and its damage within what that lost
+state can add. Offline, without DDS: each record a new :class:`GangwayStream` fed the inputs
+from the restart on (as a restarted simulator node receives them), the fatigue accumulator
+saved and loaded through :mod:`g25_fatigue.state` between records (as the fatigue node
+resumes), inputs lost while the monitor is down.
+
+Before the fix the drives started a record at rest on a moving command and caught up at full
+torque: a restart mid-slew swung the lateral base stress by 330 MPa and added 1e-6 to 1e-5
+of damage, against 4e-9 of the whole uninterrupted run over the same samples.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from g25_dynamics import inputs, kernel
+from g25_dynamics.joints import JOINT_NAMES, drive_step, tracking_state
+from g25_dynamics.simulator import SimulatorConfig
+from g25_dynamics.stream import GangwayStream
+from g25_fatigue.miner import MinerAccumulator
+from g25_fatigue.sn_curve import parse_sn_curve
+from g25_fatigue.state import load_state, save_state
+from g25_io import seatrial
+from g25_io.params_file import load_params
+
+PARAMS = load_params(None)
+CONFIG = SimulatorConfig()
+POSE = {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0}
+"""The campaign's initial pose (stowed), held until the first joint command."""
+SPEC = seatrial.TrialSpec(duration_s=121.0, seed=0)
+END_S = 64.0
+"""The trial up to here: stowed, unstow, luff to -20 deg, slew to 90 deg, extend (s)."""
+RESTARTS_S = (14.0, 21.5, 33.0, 37.5, 41.0, 45.5, 52.0, 58.0)
+"""Restart moments (trial s): mid-luff, the start, peak and end of the slew, mid-extension."""
+DOWN_S = 2.0
+"""The monitor is down this long at each restart: those inputs are lost (s)."""
+WINDOW_S = 3.0
+"""Longer than the gangway's longest natural period at 16 m (the first torsion mode,
+2.41 rad/s: 2.6 s), so a window holds a whole oscillation of every mode (s)."""
+CURVE = parse_sn_curve('B1')
+
+
+@pytest.fixture(scope='module')
+def trial_rows():
+    """The trial as stream inputs in stamp order (joint commands, wind, then deck at equal
+    stamps); joint commands carry positions only, as the campaign's feeder sends them."""
+    trial = seatrial.sample_trial(SPEC)
+    ns = lambda t: SPEC.start_ns + np.round(np.asarray(t) * 1e9).astype(np.int64)  # noqa: E731
+    deck = inputs.deck_rows(trial['linear_acceleration'], trial['angular_velocity'],
+                            trial['orientation'])
+    joints = np.array([inputs.joint_command_row(dict(zip(JOINT_NAMES, p)))
+                       for p in trial['position']])
+    wind = np.array([inputs.wind_row(v) for v in trial['wind']])
+    kinds = np.concatenate([np.full(len(joints), kernel.JOINTS), np.full(len(wind), kernel.WIND),
+                            np.full(len(deck), kernel.DECK)])
+    stamps = np.concatenate([ns(trial['joints_t']), ns(trial['wind_t']), ns(trial['imu_t'])])
+    rank = np.concatenate([np.zeros(len(joints)), np.ones(len(wind)), np.full(len(deck), 2)])
+    order = np.lexsort((rank, stamps))
+    keep = stamps[order] < ns(END_S)
+    return kinds[order][keep], stamps[order][keep], np.concatenate([joints, wind, deck])[
+        order][keep]
+
+
+def run(rows, lo_s, hi_s):
+    """Base stress (stamp ns, sigma_x Pa, sigma_z Pa) of a new stream fed the inputs stamped
+    in [lo_s, hi_s) of the trial: the record a monitor started at ``lo_s`` computes."""
+    kinds, stamps, values = rows
+    t = (stamps - SPEC.start_ns) * 1e-9
+    inside = (t >= lo_s) & (t < hi_s)
+    stream = GangwayStream(PARAMS, CONFIG, POSE)
+    results = [stream.push(kinds[inside], stamps[inside], values[inside]), stream.flush()]
+    out = np.concatenate([r.outputs for r in results])
+    return np.concatenate([r.stamp_ns for r in results]), out[:, 3], out[:, 6]
+
+
+def resumed_damage(pieces, path):
+    """Governing damage of base-stress pieces pushed into one accumulator, saved after each
+    piece and loaded before the next, as the fatigue node checkpoints and resumes."""
+    accumulator = MinerAccumulator(CURVE)
+    for k, (stamps, sx, sz) in enumerate(pieces):
+        if k:
+            accumulator = load_state(path, CURVE)
+        accumulator.push(stamps * 1e-9, sx, sz)
+        save_state(path, accumulator)
+    return accumulator
+
+
+@pytest.fixture(scope='module')
+def campaign(trial_rows, tmp_path_factory):
+    """The uninterrupted run from 0 s, and the run restarted at RESTARTS_S: per record its
+    outputs and the uninterrupted run's at the same stamps."""
+    whole = run(trial_rows, 0.0, END_S)
+    starts = (0.0,) + tuple(t + DOWN_S for t in RESTARTS_S)
+    ends = RESTARTS_S + (END_S,)
+    records = []
+    for lo, hi in zip(starts, ends):
+        restarted = run(trial_rows, lo, hi)
+        at = np.searchsorted(whole[0], restarted[0])
+        np.testing.assert_array_equal(whole[0][at], restarted[0])
+        records.append((restarted, tuple(a[at] for a in whole)))
+    path = tmp_path_factory.mktemp('restart') / 'fatigue_state.json'
+    return records, resumed_damage([r for r, _ in records], path), \
+        resumed_damage([u for _, u in records], path.with_name('uninterrupted.json'))
+
+
+def test_the_first_outputs_after_a_restart_stay_within_the_lost_dynamic_range(campaign):
+    """A record starts in static equilibrium with the drives in the motion commanded; what
+    it lacks is the uninterrupted run's dynamic response at that moment. The two runs then
+    see the same loads, so they differ by a free vibration no larger than that response, at
+    most its peak-to-peak range over a whole period of every mode (WINDOW_S), in either
+    bending plane."""
+    records, _, _ = campaign
+    for (stamps, sx, sz), (_, ux, uz) in records[1:]:
+        window = stamps - stamps[0] < WINDOW_S * 1e9
+        for name, got, uninterrupted in (('sigma_x', sx, ux), ('sigma_z', sz, uz)):
+            error = np.abs(got[window] - uninterrupted[window]).max()
+            bound = np.ptp(uninterrupted[window])
+            assert error <= bound, (name, (stamps[0] - SPEC.start_ns) * 1e-9, error, bound)
+
+
+def test_restarts_add_no_more_damage_than_the_lost_dynamic_state_can(campaign):
+    """Damage of the restarted run against the uninterrupted run's over the same samples
+    (those lost while down left out of both, the same save and load between records).
+
+    Each restart leaves a free vibration of at most R, the first-output bound of the
+    restart, the uninterrupted peak-to-peak range in its first window (hot spot: x and z
+    ranges added). It adds cycles of at most R decaying at the least damped mode's ratio
+    zeta (the first torsion mode, eta omega / 2 = 0.0107): at most
+    n = 1 / (1 - exp(-2 pi zeta m)) cycles' worth of R on a slope m (m = 5 below the knee,
+    where R lies), and it can raise the range of the cycles it overlaps by R; as
+    (S + R)^m <= 2^(m-1) (S^m + R^m), the restarted damage is at most
+    2^(m-1) (D_uninterrupted + sum over restarts of n d(R))."""
+    records, restarted, uninterrupted = campaign
+    m = 5.0
+    zeta = PARAMS.damping.kelvin_voigt_eta_s * 2.41 / 2
+    cycles = 1.0 / (1.0 - math.exp(-2 * math.pi * zeta * m))
+    transient = 0.0
+    for (stamps, _, _), (_, ux, uz) in records[1:]:
+        window = stamps - stamps[0] < WINDOW_S * 1e9
+        r = np.ptp(ux[window]) + np.ptp(uz[window])
+        transient += cycles * CURVE.damage(np.array([r]), np.array([1.0]))
+    bound = 2 ** (m - 1) * (uninterrupted.governing_damage + transient)
+    assert restarted.covered_s == pytest.approx(uninterrupted.covered_s, abs=1e-9)
+    assert restarted.governing_damage <= bound, (restarted.governing_damage, bound,
+                                                 uninterrupted.governing_damage)
+
+
+@pytest.mark.parametrize('rate, acceleration, limit', [
+    (0.15, 1.13, 0.1745),  # slew at 16 m: near its peak rate in the trial
+    (-0.03, 1.7, 0.0384),  # a luff
+    (0.9, 0.5, 1.0)])      # the telescope
+def test_the_tracking_state_is_the_drive_law_s_own(rate, acceleration, limit):
+    """joints.tracking_state against the drive law itself (drive_step, 2.5 ms steps): a drive
+    run from rest after 20 Hz commands moving at ``rate`` is, each time a command applies
+    after 10 s, within half a command step of its position and within one interval's
+    acceleration of its speed (the law switches between full acceleration and braking
+    between commands). Slower than a interval / 4 the drive rests on each command."""
+    dt, interval_s = 0.0025, 0.05
+    steps = int(round(interval_s / dt))
+    position = velocity = 0.0
+    for k in range(int(20.0 / dt)):
+        target = rate * dt * (k // steps) * steps
+        if k % steps == 0 and k * dt > 10.0:
+            expected, speed = tracking_state(target, rate, interval_s, limit, acceleration)
+            assert speed == rate
+            assert abs(position - expected) <= 0.5 * abs(rate) * interval_s
+            assert abs(velocity - speed) <= acceleration * interval_s
+        position, velocity, _ = drive_step(position, velocity, target, limit, acceleration, dt)
+    slow = 0.2 * acceleration * interval_s
+    assert tracking_state(1.0, slow, interval_s, limit, acceleration) == (1.0, 0.0)
