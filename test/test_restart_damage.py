@@ -170,3 +170,32 @@ def test_the_tracking_state_is_the_drive_law_s_own(rate, acceleration, limit):
         position, velocity, _ = drive_step(position, velocity, target, limit, acceleration, dt)
     slow = 0.2 * acceleration * interval_s
     assert tracking_state(1.0, slow, interval_s, limit, acceleration) == (1.0, 0.0)
+
+
+def test_a_gap_mid_slew_restarts_in_the_motion_its_last_commands_describe(trial_rows):
+    """Deck motion missing from 36 to 42 s (longer than max_gap_s) while the gangway slews
+    and joint commands go on: the record after the gap is that of a new stream given the
+    last two commands before its first sample (the same rule, from the commands the stream
+    kept), and within the lost dynamic range of the uninterrupted run."""
+    kinds, stamps, values = trial_rows
+    t = (stamps - SPEC.start_ns) * 1e-9
+    keep = (kinds != kernel.DECK) | (t < 36.0) | (t >= 42.0)
+    stream = GangwayStream(PARAMS, CONFIG, POSE)
+    result = stream.push(kinds[keep], stamps[keep], values[keep])
+    after = (result.stamp_ns - SPEC.start_ns) * 1e-9 >= 42.0
+    assert stream.records == 2 and result.record_start[np.flatnonzero(after)[0]]
+    first = result.stamp_ns[after][0]
+    commands = np.flatnonzero((kinds == kernel.JOINTS) & (stamps <= first))[-2:]
+    rest = np.flatnonzero(stamps >= first)
+    fresh = GangwayStream(PARAMS, CONFIG, POSE)
+    wind = np.flatnonzero((kinds == kernel.WIND) & (stamps <= first))[-1:]
+    order = np.concatenate([commands, wind, rest])
+    alone = fresh.push(kinds[order], stamps[order], values[order])
+    np.testing.assert_array_equal(alone.stamp_ns, result.stamp_ns[after])
+    np.testing.assert_array_equal(alone.outputs, result.outputs[after])
+    whole = run(trial_rows, 0.0, END_S)
+    at = np.searchsorted(whole[0], alone.stamp_ns)
+    window = alone.stamp_ns - first < WINDOW_S * 1e9
+    for column, uninterrupted in ((3, whole[1][at]), (6, whole[2][at])):
+        error = np.abs(alone.outputs[window, column] - uninterrupted[window]).max()
+        assert error <= np.ptp(uninterrupted[window]), (column, error)
