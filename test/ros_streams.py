@@ -102,10 +102,13 @@ def offline_run(stream, events):
 
 
 def start_monitor(env, parameters, module='g25_monitor.nodes.monitor', log_path=None,
-                  params_file=None):
-    """Start ``python -m <module> --ros-args -p name:=value ... [--params-file FILE]``;
-    stdout/stderr to log_path. A ``-p`` applies to every node of the process."""
+                  params_file=None, namespace=None):
+    """Start ``python -m <module> --ros-args [-r __ns:=NS] -p name:=value ...
+    [--params-file FILE]``; stdout/stderr to log_path. A ``-p`` applies to every node of the
+    process."""
     args = [sys.executable, '-m', module, '--ros-args']
+    if namespace:
+        args += ['-r', f'__ns:={namespace}']
     for name, value in parameters.items():
         args += ['-p', f'{name}:={value}']
     if params_file is not None:
@@ -131,7 +134,7 @@ def wait_until(predicate, timeout, what):
 class Harness:
     """A node publishing the contract inputs (and /clock) and collecting every output."""
 
-    def __init__(self, name='harness', fresh_participant=False):
+    def __init__(self, name='harness', fresh_participant=False, namespace=None):
         # A fresh participant (its own rclpy context) has never met a killed monitor: the
         # participant of the first harness keeps the killed monitor's readers matched until
         # their lease runs out, and best-effort samples then go astray (seen with Fast DDS).
@@ -139,7 +142,9 @@ class Harness:
         if fresh_participant:
             self.context = rclpy.Context()
             rclpy.init(context=self.context)
-        self.node = rclpy.create_node(name, context=self.context)
+        self.node = rclpy.create_node(name, namespace=namespace or '', context=self.context)
+        self.prefix = namespace or ''
+        """The namespace of the monitor it talks to (its topics are relative names)."""
         from rosgraph_msgs.msg import Clock
         self.clock_pub = self.node.create_publisher(Clock, '/clock', 10)
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -201,10 +206,10 @@ class Harness:
         gids = set()
         for name in self.pubs:
             gids |= {bytes(i.endpoint_gid) for i in self.node.get_subscriptions_info_by_topic(
-                '/' + name) if i.node_name != self.node.get_name()}
+                f'{self.prefix}/{name}') if i.node_name != self.node.get_name()}
         for name in (contract.TIP_DEFLECTION.name, contract.BASE_STRESS.name):
             gids |= {bytes(i.endpoint_gid) for i in self.node.get_publishers_info_by_topic(
-                '/' + name)}
+                f'{self.prefix}/{name}')}
         return gids
 
     def wait_connected(self, stale=frozenset(), timeout=60.0):
@@ -223,8 +228,10 @@ class Harness:
             found = others(infos(name))
             return fresh(found) and count >= len(found)
 
-        subscriptions = lambda name: self.node.get_subscriptions_info_by_topic('/' + name)  # noqa: E731
-        publishers = lambda name: self.node.get_publishers_info_by_topic('/' + name)  # noqa: E731
+        subscriptions = lambda name: self.node.get_subscriptions_info_by_topic(  # noqa: E731
+            f'{self.prefix}/{name}')
+        publishers = lambda name: self.node.get_publishers_info_by_topic(  # noqa: E731
+            f'{self.prefix}/{name}')
         wait_until(lambda: all(matched(name, pub.get_subscription_count(), subscriptions)
                                for name, pub in self.pubs.items())
                    and all(matched(name, sub.get_publisher_count(), publishers)
@@ -235,7 +242,7 @@ class Harness:
         # our writers; a best-effort sample sent in between is dropped by the reader. The
         # simulator node reports what its readers have matched.
         def readers_matched():
-            for status in self.statuses('/simulator_node'):
+            for status in self.statuses(f'{self.prefix}/simulator_node'):
                 values = {kv.key: kv.value for kv in status.values}
                 if all(int(values.get(f'{name} publishers matched', 0)) > 0
                        for name in self.pubs):

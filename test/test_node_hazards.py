@@ -103,3 +103,42 @@ def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
         if node.poll() is None:
             node.kill()
         harness.close()
+
+
+def test_a_stamp_jump_past_the_gap_rule_starts_a_new_record(ros_env, tmp_path):
+    """Deck stamps jumping 40 s ahead (longer than max_gap_s, not ahead of the clock): before,
+    998 of the next 1,000 valid samples were refused as stamp_backwards (the simulator stepped
+    towards the jump); now a new record starts at the jump and every sample applies."""
+    harness = Harness('jump_harness')
+    node = start_monitor(ros_env, {'length_spacing_m': 1.0, 'diagnostics_period_s': 0.3,
+                                   'reorder_window_s': 0.0},
+                         module='g25_monitor.nodes.simulator_node',
+                         log_path=tmp_path / 'node.log')
+    try:
+        harness.wait_connected()
+
+        def counters():
+            statuses = harness.statuses('/simulator_node')
+            return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+        t0 = time.time_ns() - 100 * 10**9
+        events = [(JOINTS, t0, joint_msg(t0, [0.0, 0.0, 20.0]))]
+        events += [(DECK, t0 + k * 5_000_000, deck(t0 + k * 5_000_000)) for k in range(200)]
+        t1 = t0 + 40 * 10**9
+        events += [(DECK, t1 + k * 5_000_000, deck(t1 + k * 5_000_000)) for k in range(1000)]
+        harness.stream(events, iter([1] * 1200), window=8)
+
+        wait_until(lambda: counters().get(f'{DECK} received') == '1200', 30.0,
+                   'the diagnostics after the stream')
+        values = counters()
+        assert values[f'{DECK} rejected'] == '0'
+        assert values['model records'] == '2'
+        assert values['outputs published'] == '1200'
+        assert values['deck/imu inferred dropped'] == '0'  # a gap is not a loss
+        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                  for _, m in harness.received[contract.BASE_STRESS.name]]
+        assert stamps == [s for t, s, _ in events if t == DECK]
+        assert stop(node) == 0
+    finally:
+        if node.poll() is None:
+            node.kill()
+        harness.close()

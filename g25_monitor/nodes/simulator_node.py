@@ -481,6 +481,9 @@ class SimulatorNode(Node):
                 k = np.searchsorted(cumulative, cumulative[-1] * q / 100)
                 values.append((f'deck/imu callback_ms p{q} since start',
                                f'{CALLBACK_BINS_MS[k + 1]:.4f}'))
+            slowest = np.flatnonzero(self.callback_histogram)[-1]
+            values.append(('deck/imu callback_ms max since start',
+                           f'{CALLBACK_BINS_MS[slowest + 1]:.4f}'))
             values.append(('deck/imu callback_ms samples since start', str(cumulative[-1])))
         level = (DiagnosticStatus.ERROR if self.window_errors else
                  DiagnosticStatus.WARN if problems else DiagnosticStatus.OK)
