@@ -121,7 +121,8 @@ def test_a_stamp_jump_past_the_gap_rule_starts_a_new_record(ros_env, tmp_path):
             statuses = harness.statuses('/simulator_node')
             return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
         t0 = time.time_ns() - 100 * 10**9
-        events = [(JOINTS, t0, joint_msg(t0, [0.0, 0.0, 20.0]))]
+        # Two commands: the first record starts once it has a pose and a motion.
+        events = [(JOINTS, t, joint_msg(t, [0.0, 0.0, 20.0])) for t in (t0 - 50_000_000, t0)]
         events += [(DECK, t0 + k * 5_000_000, deck(t0 + k * 5_000_000)) for k in range(200)]
         t1 = t0 + 40 * 10**9
         events += [(DECK, t1 + k * 5_000_000, deck(t1 + k * 5_000_000)) for k in range(1000)]

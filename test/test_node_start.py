@@ -34,7 +34,8 @@ def feed(harness, start_ns, n, rate_hz=200.0):
     not paced on the node), after a joint command at the first stamp. The last one follows a
     second's pause, so that every sample lost on the way is followed by one received (the
     node infers losses from the stamps)."""
-    harness.pubs[JOINTS].publish(joint_msg(start_ns, [0.0, 0.0, 20.0]))
+    for stamp in (start_ns - 50_000_000, start_ns):  # two: the first record's pose, motion
+        harness.pubs[JOINTS].publish(joint_msg(stamp, [0.0, 0.0, 20.0]))
     begin = time.monotonic()
     for k in range(n):
         time.sleep(max(0.0, begin + k / rate_hz - time.monotonic()) + (k == n - 1))
@@ -89,7 +90,8 @@ def test_a_second_monitor_leaves_the_first_ones_open_log_alone(ros_env, tmp_path
     try:
         first = start(1)
         t0 = time.time_ns() - 60 * 10**9
-        events = [(JOINTS, t0, joint_msg(t0, [0.0, 0.0, 20.0]))] + [
+        events = [(JOINTS, t, joint_msg(t, [0.0, 0.0, 20.0])) for t in (t0 - 50_000_000, t0)]
+        events += [
             (DECK, t0 + k * PERIOD_NS, imu_msg(t0 + k * PERIOD_NS, G, STILL, LEVEL))
             for k in range(400)]
         first.stream(events, iter([1] * 400), window=8)  # paced: none lost

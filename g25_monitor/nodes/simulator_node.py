@@ -36,6 +36,9 @@ CONFIG_FIELDS = {('newmark_' if f.name in ('beta', 'gamma') else '') + f.name: f
                  for f in dataclasses.fields(SimulatorConfig)}
 """Parameter name -> the :class:`SimulatorConfig` field it sets (and takes its default from)."""
 
+QUIET_S = 0.4
+"""Wall time without a deck sample after which the samples still waiting are applied (s)."""
+
 FROM_CONFIG = object()
 """Default of a parameter in CONFIG_FIELDS: the field's default in :class:`SimulatorConfig`."""
 
@@ -316,8 +319,7 @@ class SimulatorNode(Node):
         }
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics, clock=steady)
-        if self.stream.window_ns:
-            self.create_timer(0.1, self.flush_if_quiet, clock=steady)
+        self.create_timer(0.1, self.flush_if_quiet, clock=steady)
 
     def _push(self, topic, kind, msg, row_of):
         """Count a message and push it through the stream rule; the push's result, or None
@@ -371,11 +373,13 @@ class SimulatorNode(Node):
             self.outputs += 1
 
     def flush_if_quiet(self):
-        """Apply the deck samples waiting in the reorder window once the deck input has been
-        quiet for two windows of wall time (the end of a stream: nothing later will come)."""
+        """Apply the deck samples still waiting (in the reorder window, or for the first
+        record's joint commands) once the deck input has been quiet for QUIET_S or two
+        windows of wall time, whichever is longer (the end of a stream: nothing later will
+        come)."""
         receipt = self.stats[contract.DECK_IMU.name].last_receipt
-        if (self.stream.window_ns and self.stream.waiting and receipt is not None
-                and self._steady() - receipt > 2e-9 * self.stream.window_ns):
+        if (self.stream.waiting and receipt is not None and self._steady() - receipt
+                > max(QUIET_S, 2e-9 * self.stream.window_ns)):
             try:
                 self._publish(self.stream.flush())
             except Exception as exc:  # noqa: BLE001
