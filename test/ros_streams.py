@@ -196,6 +196,12 @@ class Harness:
             arrays = [arr for _, arr in self.received[contract.DIAGNOSTICS.name]]
         return [s for arr in arrays for s in arr.status if s.name == node]
 
+    def values(self, node='/simulator_node'):
+        """The key-value pairs of the last diagnostic status of ``node`` (its fully
+        qualified name), or {} before the first."""
+        statuses = self.statuses(node)
+        return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+
     def reset(self):
         with self.lock:
             for values in self.received.values():

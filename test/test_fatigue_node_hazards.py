@@ -67,8 +67,7 @@ def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path):
         rejected = f'{contract.BASE_STRESS.name} rejected'
 
         def counters():
-            statuses = harness.statuses('/fatigue_node')
-            return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+            return harness.values('/fatigue_node')
         wait_until(lambda: counters().get(f'{contract.BASE_STRESS.name} received') == '453',
                    10.0, 'the counters')
         assert counters()[f'{rejected} out_of_range'] == '2'

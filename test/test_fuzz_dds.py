@@ -132,7 +132,8 @@ def test_fuzz_over_dds_counts_every_refusal_and_keeps_the_valid_damage(ros_env, 
     acc = MinerAccumulator(parse_sn_curve('B1'), 0.0, 5.0)
     acc.push(np.array([float(r.stamp_s) for r in outputs]), stress[:, 0], stress[:, 1])
 
-    harness = Harness('fuzz_harness')
+    # A participant of its own: the test process's has met every monitor killed before.
+    harness = Harness('fuzz_harness', fresh_participant=True)
     monitor = start_monitor(
         ros_env, {'diagnostics_period_s': 0.3,
                   'publish_period_s': 0.2, 'state_path': str(tmp_path / 'state.json'),
@@ -143,9 +144,7 @@ def test_fuzz_over_dds_counts_every_refusal_and_keeps_the_valid_damage(ros_env, 
                      for topic in (DECK, JOINTS, WIND)}},
         log_path=tmp_path / 'monitor.log')
 
-    def counters():
-        statuses = harness.statuses('/simulator_node')
-        return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+    counters = harness.values
 
     def received(topic):
         return int(counters().get(f'{topic} received', -1))

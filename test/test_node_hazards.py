@@ -66,9 +66,7 @@ def test_no_single_message_harms_the_simulator_node(ros_env, tmp_path):
                    f'{valid_decks} outputs')
         assert node.poll() is None  # still running
 
-        def counters():
-            statuses = harness.statuses('/simulator_node')
-            return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+        counters = harness.values
         # The last command applies once its deck sample leaves the reorder window.
         wait_until(lambda: counters().get('model joint telescope held') == '17', 10.0,
                    'diagnostics after the last command')
@@ -117,9 +115,7 @@ def test_a_stamp_jump_past_the_gap_rule_starts_a_new_record(ros_env, tmp_path):
     try:
         harness.wait_connected()
 
-        def counters():
-            statuses = harness.statuses('/simulator_node')
-            return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+        counters = harness.values
         t0 = time.time_ns() - 100 * 10**9
         # Two commands: the first record starts once it has a pose and a motion.
         events = [(JOINTS, t, joint_msg(t, [0.0, 0.0, 20.0])) for t in (t0 - 50_000_000, t0)]

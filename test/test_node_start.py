@@ -24,11 +24,6 @@ G, STILL, LEVEL = [0.0, 0.0, 9.81], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]
 PERIOD_NS = 5_000_000
 
 
-def counters(harness, node='/simulator_node'):
-    statuses = harness.statuses(node)
-    return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
-
-
 def feed(harness, start_ns, n, rate_hz=200.0):
     """``n`` still deck samples from ``start_ns`` at ``rate_hz`` of wall time (a real feeder:
     not paced on the node), after a joint command at the first stamp. The last one follows a
@@ -57,11 +52,11 @@ def test_first_start_after_an_install_loses_no_input(ros_env, tmp_path):
         feed(harness, time.time_ns() - 60 * 10**9, n)
         # Every sample the feeder sent is accounted for: received, or inferred lost on the
         # way (a loaded machine can lose some; none silently).
-        wait_until(lambda: int(counters(harness).get(f'{DECK} received', 0))
-                   + int(counters(harness).get('deck/imu inferred dropped', 0)) == n
-                   and counters(harness).get('deck/imu waiting (reorder window)') == '0', 60.0,
+        wait_until(lambda: int(harness.values().get(f'{DECK} received', 0))
+                   + int(harness.values().get('deck/imu inferred dropped', 0)) == n
+                   and harness.values().get('deck/imu waiting (reorder window)') == '0', 60.0,
                    f'{n} deck samples received or counted lost')
-        values = counters(harness)
+        values = harness.values()
         assert values[f'{DECK} rejected'] == '0'
         assert values['outputs published'] == values[f'{DECK} received']
         # Compilation and the tables came before the subscriptions: no deck callback took

@@ -11,7 +11,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
-from rclpy.signals import uninstall_signal_handlers
+from rclpy.signals import SignalHandlerOptions, uninstall_signal_handlers
 from std_msgs.msg import Header
 from threadpoolctl import threadpool_limits
 import yaml
@@ -321,25 +321,31 @@ def spin(*nodes):
         executor.shutdown()
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def run(factories, args=None):
     """The executables' ``main``: rclpy.init, make the nodes (``factories``, in order), spin
     them together, then shut each down (its ``shutdown()``, if any: the fatigue node saves)
-    and destroy it. SIGINT or SIGTERM while the nodes are made (a first start compiles) ends
-    the process quietly; a bad start-up parameter is :class:`ParameterError` (exit 2)."""
-    rclpy.init(args=args)
+    and destroy it. rclpy's own signal handlers are not installed: they would shut the
+    context down under whatever runs (:func:`spin`). SIGINT or SIGTERM before the spin (a
+    first start compiles) ends the process quietly, status 0; a bad start-up parameter is
+    :class:`ParameterError` (exit 2)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _interrupt)
     nodes = []
     try:
         try:
             for make in factories:
                 nodes.append(make())
-        except (KeyboardInterrupt, ExternalShutdownException):
+        except KeyboardInterrupt:
             return
-        except Exception:
-            if rclpy.ok():
-                raise
-            return  # the context was shut down under us by the signal
         try:
             spin(*nodes)
+        except KeyboardInterrupt:
+            pass  # a signal before the spin took them over
         finally:
             for node in nodes:
                 if hasattr(node, 'shutdown'):
