@@ -15,7 +15,7 @@
     wind_z_m_s: 0.0  # [-60, 60] constant wind in deck z (m/s) until a wind message arrives
     reorder_window_s: 0.2  # [0, 10] deck samples wait this much stamp time for late joint commands and wind, so that those apply in stamp order (s); outputs come that much later
     max_future_s: 5.0  # [0.01, 86400] an input stamped more than this after the node clock (ROS time, s) is refused as stamp_future
-    max_gap_s: 5.0  # [0.01, 3600] a longer interval between deck samples (stamp time, s) ends a record: the dynamics restart from rest at the pose commanded
+    max_gap_s: 5.0  # [0.01, 3600] a longer interval between deck samples (stamp time, s) ends a record: the dynamics restart at the pose and in the motion commanded
     output_rate_hz: 0.0  # [0, 1000] rate of tip deflection and base stress in stamp time (Hz); 0: one output per deck sample
     time_step_s: 0.0025  # [0.0001, 0.02] internal Newmark time step (s)
     newmark_beta: 0.25  # [0, 0.5] Newmark beta (0.25: average acceleration)

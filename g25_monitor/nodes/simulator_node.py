@@ -65,7 +65,7 @@ PARAMETERS = {
     'max_future_s': (5.0, 'an input stamped more than this after the node clock (ROS time, s) '
                      'is refused as stamp_future', (0.01, 86400.0)),
     'max_gap_s': (5.0, 'a longer interval between deck samples (stamp time, s) ends a record: '
-                  'the dynamics restart from rest at the pose commanded', (0.01, 3600.0)),
+                  'the dynamics restart at the pose and in the motion commanded', (0.01, 3600.0)),
     'output_rate_hz': (0.0, 'rate of tip deflection and base stress in stamp time (Hz); 0: one '
                        'output per deck sample', (0.0, 1000.0)),
     'time_step_s': (FROM_CONFIG, 'internal Newmark time step (s)', (1e-4, 0.02)),
