@@ -7,10 +7,11 @@ counted under the reason the contract gives it, and the outputs and the damage a
 the valid inputs alone, offline (one bad stamp does not make the stream refuse what follows).
 """
 import math
-import os
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
 from g25_dynamics.simulator import SimulatorConfig
@@ -18,14 +19,12 @@ from g25_dynamics.stream import GangwayStream
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import contract
+from g25_io.mcap import salvage_records
 from g25_io.params_file import load_params
 from ros_streams import Harness, header, imu_msg, joint_msg, offline_run, start_monitor, stop, \
     trial_inputs, wait_until, wind_msg
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.skipif(
-    not os.environ.get('G25_FUZZ'), reason='G25_FUZZ=1 runs it: it passes alone, but failed 2 of '
-    '3 full-suite runs on a loaded 2-core machine (DDS delivery: outputs missing at the harness, '
-    'a late command), not yet a stable CI test')]
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 DECK, JOINTS, WIND = contract.DECK_IMU.name, contract.JOINT_COMMANDS.name, contract.WIND.name
 FAR_FUTURE_NS = 2147483647 * 10**9  # sec = INT32_MAX, 2038
@@ -34,6 +33,9 @@ TRIAL_S = 60.0
 PER_TOPIC = 10_500
 """Messages sent on each input topic outside the bursts (valid and bad)."""
 BURST = 5_000
+LEAD_NS = 300_000_000
+"""A deck sample goes out once an output stamped at most this before it has come back (ns): the
+node's 0.2 s reorder window and 20 samples on the way."""
 
 G, LEVEL, STILL = [0.0, 0.0, 9.81], [0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0]
 
@@ -131,8 +133,8 @@ def test_fuzz_over_dds_counts_every_refusal_and_keeps_the_valid_damage(ros_env, 
     responses, refused = offline_run(offline, valid)
     assert refused == {}
     outputs = [r for per_deck in responses for r in per_deck]
-    due = [len(per_deck) for per_deck in responses]
     stress = np.array([[r.base_stress_x_pa, r.base_stress_z_pa] for r in outputs])
+    tip = np.array([[r.tip_deflection_x_m, r.tip_deflection_z_m] for r in outputs])
     acc = MinerAccumulator(parse_sn_curve('B1'), 0.0, 5.0)
     acc.push(np.array([float(r.stamp_s) for r in outputs]), stress[:, 0], stress[:, 1])
 
@@ -143,9 +145,13 @@ def test_fuzz_over_dds_counts_every_refusal_and_keeps_the_valid_damage(ros_env, 
                   'publish_period_s': 0.2, 'state_path': str(tmp_path / 'state.json'),
                   'log_dir': str(tmp_path / 'logs'), 'reject_log_period_s': 60.0,
                   # Every input kept while the node lags on a loaded machine (a keep-last
-                  # reader of the contract's depth would drop the oldest).
+                  # reader of the contract's depth would drop the oldest), and the deck
+                  # samples reliable (the test's publisher is): the contract's best effort
+                  # loses one now and then (inferred and counted, other tests show), and this
+                  # test compares every output.
                   **{f'simulator_node:qos_overrides./{topic}.subscription.depth': 1000
-                     for topic in (DECK, JOINTS, WIND)}},
+                     for topic in (DECK, JOINTS, WIND)},
+                  f'simulator_node:qos_overrides./{DECK}.subscription.reliability': 'reliable'},
         log_path=tmp_path / 'monitor.log')
 
     counters = harness.values
@@ -155,35 +161,31 @@ def test_fuzz_over_dds_counts_every_refusal_and_keeps_the_valid_damage(ros_env, 
 
     try:
         harness.wait_connected(timeout=180.0)  # a first start compiles
-        # The valid stream with its bad messages, paced on the outputs so that DDS drops none
-        # of them; deck events without a stamp are bad ones (no output due). The node's 0.2 s
-        # reorder window holds 40 deck samples back; a joint command or wind sample may arrive
-        # after later deck samples (a 1 MB one takes longer) and still applies in stamp order.
         half = len(events) // 2
-        paced = [(t, 0 if s is None else s, m) for t, s, m in events]
-        deck_due = iter(_per_deck_event(events, due))
-        harness.stream(paced[:half], deck_due, window=60, drain=False, timeout=120.0)
-        # A burst of 5,000 bad messages at once on each topic: a best-effort deck queue or a
-        # keep-last reader history drops most; each one received is counted.
+        _stream(harness, events[:half], received)
+        # A burst of 5,000 bad messages at once on each topic: the keep-last histories of
+        # writer and reader drop most; each one received is counted.
         _wait_settled(harness, received, expected)
         before = {topic: received(topic) for topic in expected}
-        last_deck = max(s for t, s, _ in paced[:half] if t == DECK)
+        last_deck = max(s for t, s, _ in events[:half] if t == DECK and s is not None)
         for _ in range(BURST):
             harness.pubs[DECK].publish(imu_msg(last_deck, [math.nan, 0.0, 9.81], STILL, LEVEL))
             harness.pubs[JOINTS].publish(JointState(header=header(last_deck, '')))
             harness.pubs[WIND].publish(wind_msg(last_deck, [math.nan, 0.0, 0.0]))
         _wait_settled(harness, received, expected)
         burst = {topic: received(topic) - before[topic] for topic in expected}
-        harness.stream(paced[half:], deck_due, window=60, drain=False, timeout=120.0)
+        _stream(harness, events[half:], received, sent_before={
+            topic: sum(1 for t, _, _ in events[:half] if t == topic) + burst[topic]
+            for topic in (JOINTS, WIND)})
+        try:
+            wait_until(lambda: int(counters().get('outputs published', -1)) >= len(outputs),
+                       60.0, f'{len(outputs)} outputs published')
+        except AssertionError as exc:
+            raise AssertionError(f'{exc}; the simulator node says {counters()}') from None
         _wait_settled(harness, received, expected)
         assert monitor.poll() is None
 
         values = counters()
-        out = harness.received[contract.BASE_STRESS.name]
-        live = np.array([[m.vector.x, m.vector.z] for _, m in out])
-        tip = np.array([[m.vector.x, m.vector.z] for _, m in
-                        harness.received[contract.TIP_DEFLECTION.name]])
-        assert np.isfinite(live).all() and np.isfinite(tip).all()
         # Every received message: applied, or refused under its reason.
         burst_reason = {DECK: 'not_finite', JOINTS: 'malformed', WIND: 'not_finite'}
         for topic in expected:
@@ -198,27 +200,69 @@ def test_fuzz_over_dds_counts_every_refusal_and_keeps_the_valid_damage(ros_env, 
         assert values['deck/imu inferred dropped'] == '0'
         assert values[f'{JOINTS} late'] == '0' and values[f'{WIND} late'] == '0'
         assert values['model records'] == '1'
-        # The outputs and the damage of the valid samples alone.
-        assert len(live) == len(stress)
-        np.testing.assert_allclose(live, stress, rtol=1e-9, atol=1e-6)
+        assert int(values['outputs published']) == len(outputs)
         assert acc.governing_damage > 0
         wait_until(lambda: harness.last(contract.DAMAGE.name) is not None and math.isclose(
             harness.last(contract.DAMAGE.name).data, acc.governing_damage, rel_tol=1e-9),
             30.0, f'the damage of the valid samples {acc.governing_damage!r}')
         life = harness.last(contract.REMAINING_LIFE.name).data
         assert math.isfinite(life) and life > 0
+        # What reached the test (DDS may drop some on a loaded machine) is finite.
+        for topic in (contract.BASE_STRESS.name, contract.TIP_DEFLECTION.name):
+            got = np.array([[m.vector.x, m.vector.z] for _, m in harness.received[topic]])
+            assert got.size and np.isfinite(got).all(), topic
         assert stop(monitor) == 0
     finally:
         if monitor.poll() is None:
             monitor.kill()
         harness.close()
+    # The outputs as published, from the monitor's own log (it takes them in its process, so
+    # none is lost on the way): those of the valid samples alone.
+    logged = {contract.BASE_STRESS.name: [], contract.TIP_DEFLECTION.name: []}
+    for path in sorted((tmp_path / 'logs').glob('*/*.mcap')):
+        records = salvage_records(path)
+        assert not records.damage, records.damage
+        for channel, data in zip(records.messages.channel_id, records.messages.data):
+            topic = records.channels[int(channel)].topic.lstrip('/')
+            if topic in logged:
+                logged[topic].append(deserialize_message(data, Vector3Stamped))
+    for topic, columns in ((contract.BASE_STRESS.name, stress),
+                           (contract.TIP_DEFLECTION.name, tip)):
+        got = np.array([[m.vector.x, m.vector.z] for m in logged[topic]])
+        assert got.shape == columns.shape, topic
+        np.testing.assert_allclose(got, columns, rtol=1e-9, atol=1e-6, err_msg=topic)
+        stamps = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                           for m in logged[topic]])
+        np.testing.assert_allclose(stamps, [float(r.stamp_s) for r in outputs], rtol=0,
+                                   atol=1e-6, err_msg=topic)
 
 
-def _per_deck_event(events, due):
-    """Outputs due per deck event of ``events``: a valid one brings its offline count, a bad
-    one (no stamp) none."""
-    valid_due = iter(due)
-    return [next(valid_due) if s is not None else 0 for t, s, _ in events if t == DECK]
+def _stream(harness, events, received, sent_before=None):
+    """Publish ``events`` in order, paced on the outputs' stamps so that DDS drops no input: a
+    valid deck sample is sent once the test has an output stamped at most LEAD_NS before it
+    (the node's reorder window holds 0.2 s of deck samples back). A message with a 1 MB
+    frame_id goes out in fragments over the loopback socket, not shared memory, and may take
+    longer than the window; the stream waits until the node has received it (its counters),
+    so that it, like any other, applies in stamp order and not late."""
+    sent = dict(sent_before or {JOINTS: 0, WIND: 0})
+
+    def newest_output():
+        last = harness.last(contract.BASE_STRESS.name)
+        return -1 if last is None else last.header.stamp.sec * 10**9 + last.header.stamp.nanosec
+
+    first = None
+    for topic, stamp, msg in events:
+        if topic == DECK and stamp is not None:
+            first = stamp if first is None else first
+            # Until the first record's outputs, nothing to pace on: no more than the lead.
+            wait_until(lambda: stamp - LEAD_NS <= max(newest_output(), first), 120.0,
+                       f'an output stamped after {stamp - LEAD_NS} ns')
+        harness.pubs[topic].publish(msg)
+        if topic != DECK:
+            sent[topic] += 1
+            if len(msg.header.frame_id) > 1000:
+                n = sent[topic]
+                wait_until(lambda: received(topic) >= n, 60.0, f'{topic} message {n} received')
 
 
 def _wait_settled(harness, received, topics):
