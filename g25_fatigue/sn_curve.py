@@ -37,7 +37,8 @@ KNEE_CYCLES = {'air': 1e7, 'seawater-cp': 1e6}
 """N at the change of slope: 1e7 in air (Table 2-1), 1e6 in seawater with CP (Table 2-2)."""
 
 # class: (m1, log a1 air, log a2 air, thickness exponent k)          RP-C203 (2016) Table 2-1
-# m2 = 5 for every class. log a2 in seawater with CP equals log a2 in air (Table 2-2).
+# m2 = 5 for every class. Table 2-2 (seawater with CP) has the same m1, m2, log a2 and k;
+# only log a1 differs.
 _TABLE_2_1 = {
     'B1': (4.0, 15.117, 17.146, 0.00),
     'B2': (4.0, 14.885, 16.856, 0.00),
@@ -60,12 +61,17 @@ _TABLE_2_2_LOG_A1 = {
     'E': 11.610, 'F': 11.455, 'F1': 11.299, 'F3': 11.146, 'G': 10.998, 'W1': 10.861,
     'W2': 10.707, 'W3': 10.570,
 }
-# class: log a of the single slope m1 in free corrosion                RP-C203 (2016) Table 2-4
-_TABLE_2_4_LOG_A = {
-    'B1': 14.832, 'B2': 14.610, 'C': 12.115, 'C1': 11.972, 'C2': 11.824, 'D': 11.687,
-    'E': 11.533, 'F': 11.378, 'F1': 11.222, 'F3': 11.068, 'G': 10.921, 'W1': 10.784,
-    'W2': 10.630, 'W3': 10.493,
+# class: (log a, thickness exponent k) in free corrosion              RP-C203 (2016) Table 2-4
+# One slope m = 3 for every class, B1 and B2 included. The exponents are not those of Table
+# 2-1: C and C1 keep k = 0.15 here (Table 2-1 has 0.05 and 0.10).
+_TABLE_2_4 = {
+    'B1': (12.436, 0.00), 'B2': (12.262, 0.00), 'C': (12.115, 0.15), 'C1': (11.972, 0.15),
+    'C2': (11.824, 0.15), 'D': (11.687, 0.20), 'E': (11.533, 0.20), 'F': (11.378, 0.25),
+    'F1': (11.222, 0.25), 'F3': (11.068, 0.25), 'G': (10.921, 0.25), 'W1': (10.784, 0.25),
+    'W2': (10.630, 0.25), 'W3': (10.493, 0.25),
 }
+FREE_CORROSION_SLOPE = 3.0
+"""m of every one-slope curve of Table 2-4."""
 DETAIL_CLASSES = tuple(_TABLE_2_1)
 SECOND_SLOPE = 5.0
 """m2 of every bilinear curve of Tables 2-1 and 2-2."""
@@ -229,8 +235,9 @@ def dnv_curve(detail_class, environment='air', thickness_m=REFERENCE_THICKNESS_M
     detail_class : str
         ``'B1'`` ... ``'W3'``.
     environment : str
-        ``'air'`` (Table 2-1, knee at 1e7), ``'seawater-cp'`` (Table 2-2, knee at 1e6) or
-        ``'free-corrosion'`` (Table 2-4, one slope).
+        ``'air'`` (Table 2-1, m1 / m2 = 5 with the knee at 1e7), ``'seawater-cp'`` (Table
+        2-2, knee at 1e6) or ``'free-corrosion'`` (Table 2-4, one slope m = 3 for every
+        class, B1 and B2 included, with its own thickness exponents).
     thickness_m, stress_concentration_factor, design_fatigue_factor : float
         As the :class:`SNCurve` attributes.
     """
@@ -239,15 +246,17 @@ def dnv_curve(detail_class, environment='air', thickness_m=REFERENCE_THICKNESS_M
                          f'one of {", ".join(DETAIL_CLASSES)}')
     if environment not in ENVIRONMENTS:
         raise ValueError(f'unknown environment {environment!r}; one of {", ".join(ENVIRONMENTS)}')
-    m1, log_a1_air, log_a2, k = _TABLE_2_1[detail_class]
-    extra = dict(thickness_exponent=k, thickness_m=thickness_m,
-                 stress_concentration_factor=stress_concentration_factor,
-                 design_fatigue_factor=design_fatigue_factor)
+    corrections = dict(thickness_m=thickness_m,
+                       stress_concentration_factor=stress_concentration_factor,
+                       design_fatigue_factor=design_fatigue_factor)
     name = f'{detail_class}:{environment}'
     if environment == 'free-corrosion':
-        return SNCurve(name, m1, _TABLE_2_4_LOG_A[detail_class], **extra)
+        log_a, k = _TABLE_2_4[detail_class]
+        return SNCurve(name, FREE_CORROSION_SLOPE, log_a, thickness_exponent=k, **corrections)
+    m1, log_a1_air, log_a2, k = _TABLE_2_1[detail_class]
     log_a1 = log_a1_air if environment == 'air' else _TABLE_2_2_LOG_A1[detail_class]
-    return SNCurve(name, m1, log_a1, SECOND_SLOPE, log_a2, KNEE_CYCLES[environment], **extra)
+    return SNCurve(name, m1, log_a1, SECOND_SLOPE, log_a2, KNEE_CYCLES[environment],
+                   thickness_exponent=k, **corrections)
 
 
 def basquin_curve(m1, log_a1, m2=None, log_a2=None, **corrections):

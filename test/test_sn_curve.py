@@ -5,8 +5,9 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from g25_fatigue.sn_curve import (DETAIL_CLASSES, ENVIRONMENTS, PA_PER_MPA, SNCurve,
-                                  curve_from_dict, dnv_curve, parse_sn_curve)
+from g25_fatigue.sn_curve import (DETAIL_CLASSES, ENVIRONMENTS, PA_PER_MPA,
+                                  REFERENCE_THICKNESS_M, SNCurve, curve_from_dict, dnv_curve,
+                                  parse_sn_curve)
 
 # Fatigue limit at 1e7 cycles printed in DNV-RP-C203 (2016) Table 2-1 (MPa), to 0.01 MPa.
 TABLE_2_1_LIMIT_MPA = {
@@ -14,6 +15,137 @@ TABLE_2_1_LIMIT_MPA = {
     'F': 41.52, 'F1': 36.84, 'F3': 32.75, 'G': 29.24, 'W1': 26.32, 'W2': 23.39, 'W3': 21.05,
 }
 LOG_A_ROUNDING = 0.0005  # the tables print log a to 3 decimals
+
+
+# A second public transcription of DNV-RP-C203 Tables 2-1, 2-2 and 2-4, typed in here by hand.
+# m1, log a1, m2, log a2, knee N and fatigue limit at 1e7 cycles (MPa): the fatpack project
+# (github.com/Gunnstein/fatpack, "examples/Defining DNVGL RP-C203 endurance curves with
+# fatpack.ipynb", edition April 2016). Thickness exponent k and t_ref = 25 mm: the sncurves
+# module (github.com/iamlikeme/sncurves, sncurves.py, DNVGL-RP-C0005 2014-06, the earlier
+# number of RP-C203), which prints the same m, log a and knee as fatpack for every class.
+# class: (m1, log a1, m2, log a2, knee N, fatigue limit at 1e7 MPa, k)
+TRANSCRIPTION_AIR = {  # Table 2-1
+    'B1': (4, 15.117, 5, 17.146, 1e7, 106.97, 0.00),
+    'B2': (4, 14.885, 5, 16.856, 1e7, 93.59, 0.00),
+    'C': (3, 12.592, 5, 16.320, 1e7, 73.10, 0.05),
+    'C1': (3, 12.449, 5, 16.081, 1e7, 65.50, 0.10),
+    'C2': (3, 12.301, 5, 15.835, 1e7, 58.48, 0.15),
+    'D': (3, 12.164, 5, 15.606, 1e7, 52.63, 0.20),
+    'E': (3, 12.010, 5, 15.350, 1e7, 46.78, 0.20),
+    'F': (3, 11.855, 5, 15.091, 1e7, 41.52, 0.25),
+    'F1': (3, 11.699, 5, 14.832, 1e7, 36.84, 0.25),
+    'F3': (3, 11.546, 5, 14.576, 1e7, 32.75, 0.25),
+    'G': (3, 11.398, 5, 14.330, 1e7, 29.24, 0.25),
+    'W1': (3, 11.261, 5, 14.101, 1e7, 26.32, 0.25),
+    'W2': (3, 11.107, 5, 13.845, 1e7, 23.39, 0.25),
+    'W3': (3, 10.970, 5, 13.617, 1e7, 21.05, 0.25),
+}
+TRANSCRIPTION_SEAWATER_CP = {  # Table 2-2
+    'B1': (4, 14.917, 5, 17.146, 1e6, 106.97, 0.00),
+    'B2': (4, 14.685, 5, 16.856, 1e6, 93.59, 0.00),
+    'C': (3, 12.192, 5, 16.320, 1e6, 73.10, 0.05),
+    'C1': (3, 12.049, 5, 16.081, 1e6, 65.50, 0.10),
+    'C2': (3, 11.901, 5, 15.835, 1e6, 58.48, 0.15),
+    'D': (3, 11.764, 5, 15.606, 1e6, 52.63, 0.20),
+    'E': (3, 11.610, 5, 15.350, 1e6, 46.78, 0.20),
+    'F': (3, 11.455, 5, 15.091, 1e6, 41.52, 0.25),
+    'F1': (3, 11.299, 5, 14.832, 1e6, 36.84, 0.25),
+    'F3': (3, 11.146, 5, 14.576, 1e6, 32.75, 0.25),
+    'G': (3, 10.998, 5, 14.330, 1e6, 29.24, 0.25),
+    'W1': (3, 10.861, 5, 14.101, 1e6, 26.32, 0.25),
+    'W2': (3, 10.707, 5, 13.845, 1e6, 23.39, 0.25),
+    'W3': (3, 10.570, 5, 13.617, 1e6, 21.05, 0.25),
+}
+# class: (m, log a, k); one slope, no knee and no fatigue limit
+TRANSCRIPTION_FREE_CORROSION = {  # Table 2-4
+    'B1': (3, 12.436, 0.00), 'B2': (3, 12.262, 0.00), 'C': (3, 12.115, 0.15),
+    'C1': (3, 11.972, 0.15), 'C2': (3, 11.824, 0.15), 'D': (3, 11.687, 0.20),
+    'E': (3, 11.533, 0.20), 'F': (3, 11.378, 0.25), 'F1': (3, 11.222, 0.25),
+    'F3': (3, 11.068, 0.25), 'G': (3, 10.921, 0.25), 'W1': (3, 10.784, 0.25),
+    'W2': (3, 10.630, 0.25), 'W3': (3, 10.493, 0.25),
+}
+TRANSCRIPTION_T_REF_M = 0.025
+BILINEAR_TRANSCRIPTIONS = {'air': TRANSCRIPTION_AIR, 'seawater-cp': TRANSCRIPTION_SEAWATER_CP}
+
+
+def test_the_transcription_covers_every_class_of_every_table():
+    tables = (TRANSCRIPTION_AIR, TRANSCRIPTION_SEAWATER_CP, TRANSCRIPTION_FREE_CORROSION)
+    assert all(tuple(t) == DETAIL_CLASSES for t in tables)
+
+
+@pytest.mark.parametrize('environment', ['air', 'seawater-cp'])
+@pytest.mark.parametrize('detail_class', DETAIL_CLASSES)
+def test_bilinear_tables_equal_the_second_transcription(detail_class, environment):
+    m1, log_a1, m2, log_a2, knee, limit_mpa, k = \
+        BILINEAR_TRANSCRIPTIONS[environment][detail_class]
+    c = dnv_curve(detail_class, environment)
+    assert (c.m1, c.log_a1, c.m2, c.log_a2, c.knee_cycles, c.thickness_exponent) == \
+        (m1, log_a1, m2, log_a2, knee, k)
+    assert REFERENCE_THICKNESS_M == TRANSCRIPTION_T_REF_M
+    # The printed limit is rounded to 0.01 MPa and was computed from log a before its
+    # rounding to 3 decimals, which moves log S by up to 0.0005 / m of the segment at 1e7.
+    m_at_1e7 = m1 if knee == 1e7 else m2
+    tolerance = LOG_A_ROUNDING / m_at_1e7 + math.log10(1 + 0.005 / limit_mpa)
+    s_1e7 = c.stress_range_at(1e7) / PA_PER_MPA
+    assert abs(math.log10(s_1e7) - math.log10(limit_mpa)) <= tolerance
+
+
+@pytest.mark.parametrize('detail_class', DETAIL_CLASSES)
+def test_free_corrosion_table_equals_the_second_transcription(detail_class):
+    m, log_a, k = TRANSCRIPTION_FREE_CORROSION[detail_class]
+    c = dnv_curve(detail_class, 'free-corrosion')
+    assert (c.m1, c.log_a1, c.m2, c.log_a2, c.knee_cycles, c.thickness_exponent) == \
+        (m, log_a, None, None, None, k)
+
+
+# Endurance N computed by the sncurves project from its table (tests/benchmark-sncurve-
+# 2014.06.csv of github.com/iamlikeme/sncurves, printed to 0.1 cycle), typed in here:
+# (class, environment, t mm, S MPa): N. t = 10 mm is below t_ref (no correction), t = 35 mm
+# applies (t / t_ref)^k, so the rows check the thickness exponents of all three tables.
+SNCURVES_BENCHMARK_N = {
+    ('B1', 'air', 10, 20): 43737103830.4, ('B1', 'air', 10, 170): 1567488.3,
+    ('B1', 'free-corrosion', 10, 170): 555460.6, ('B1', 'seawater-cp', 10, 20): 43737103830.4,
+    ('B1', 'seawater-cp', 10, 170): 989018.3,
+    ('C', 'air', 10, 170): 795523.9, ('C', 'free-corrosion', 10, 170): 265248.7,
+    ('C', 'seawater-cp', 10, 170): 316703.8,
+    ('B1', 'air', 35, 170): 1567488.3, ('B1', 'free-corrosion', 35, 170): 555460.6,
+    ('B2', 'air', 35, 20): 22431071602.2, ('B2', 'air', 35, 170): 918764.7,
+    ('B2', 'free-corrosion', 35, 170): 372094.5, ('B2', 'seawater-cp', 35, 170): 579701.4,
+    ('C', 'air', 35, 20): 6002304349.8, ('C', 'air', 35, 170): 756369.5,
+    ('C', 'free-corrosion', 35, 170): 227979.4, ('C', 'seawater-cp', 35, 20): 6002304349.8,
+    ('C', 'seawater-cp', 35, 170): 301116.1,
+    ('C1', 'air', 35, 20): 3182628912.8, ('C1', 'air', 35, 170): 517386.2,
+    ('C1', 'free-corrosion', 35, 170): 164019.6, ('C1', 'seawater-cp', 35, 170): 205975.1,
+    ('C2', 'air', 35, 20): 1660557792.3, ('C2', 'air', 35, 170): 349861.1,
+    ('C2', 'free-corrosion', 35, 170): 116652.9, ('C2', 'seawater-cp', 35, 170): 139282.2,
+    ('D', 'air', 35, 20): 900994180.7, ('D', 'air', 35, 170): 242647.8,
+    ('D', 'free-corrosion', 35, 170): 80905.2, ('D', 'seawater-cp', 35, 170): 96599.8,
+    ('E', 'air', 35, 20): 499714539.9, ('E', 'air', 35, 170): 170206.6,
+    ('E', 'free-corrosion', 35, 170): 56751.4, ('E', 'seawater-cp', 35, 170): 67760.5,
+    ('F', 'air', 35, 20): 253040465.1, ('F', 'air', 35, 170): 113255.0,
+    ('F', 'free-corrosion', 35, 170): 37762.2, ('F', 'seawater-cp', 35, 170): 45087.6,
+    ('F1', 'air', 35, 20): 139376635.7, ('F1', 'air', 35, 170): 79078.3,
+    ('F1', 'free-corrosion', 35, 170): 26366.8, ('F1', 'seawater-cp', 35, 170): 31481.6,
+    ('F3', 'air', 35, 20): 77301865.9, ('F3', 'air', 35, 170): 55597.7,
+    ('F3', 'free-corrosion', 35, 170): 18495.1, ('F3', 'seawater-cp', 35, 170): 22133.9,
+    ('G', 'air', 35, 20): 43872257.0, ('G', 'air', 35, 170): 39541.9,
+    ('G', 'free-corrosion', 35, 170): 13184.3, ('G', 'seawater-cp', 35, 170): 15741.9,
+    ('W1', 'air', 35, 20): 25893453.5, ('W1', 'air', 35, 170): 28844.1,
+    ('W1', 'free-corrosion', 35, 170): 9617.4, ('W1', 'seawater-cp', 35, 170): 11483.0,
+    ('W2', 'air', 35, 20): 14361175.1, ('W2', 'air', 35, 170): 20232.9,
+    ('W2', 'free-corrosion', 35, 170): 6746.2, ('W2', 'seawater-cp', 35, 170): 8054.8,
+    ('W3', 'air', 35, 15): 35800052.2, ('W3', 'air', 35, 170): 14759.0,
+    ('W3', 'free-corrosion', 35, 170): 4921.0, ('W3', 'seawater-cp', 35, 20): 8495520.2,
+    ('W3', 'seawater-cp', 35, 170): 5875.7,
+}
+
+
+@pytest.mark.parametrize('key', SNCURVES_BENCHMARK_N)
+def test_endurance_with_thickness_equals_the_sncurves_benchmark(key):
+    detail_class, environment, t_mm, s_mpa = key
+    c = dnv_curve(detail_class, environment, thickness_m=t_mm / 1000)
+    n = c.cycles_to_failure([s_mpa * PA_PER_MPA])[0]
+    assert abs(n - SNCURVES_BENCHMARK_N[key]) <= 0.05 + 1e-9 * n  # printed to 0.1 cycle
 
 
 @pytest.mark.parametrize('detail_class', DETAIL_CLASSES)
@@ -54,7 +186,7 @@ def test_seawater_tables_are_the_air_curves_shifted_as_rp_c203_says(detail_class
     # slope in seawater with CP is a factor 2.5 on life below air (0.398 on log a, printed
     # 0.400) and free corrosion a factor 3 (0.477); the second CP slope equals air's.
     air, cp, free = (dnv_curve(detail_class, e) for e in ENVIRONMENTS)
-    assert cp.log_a2 == air.log_a2 and cp.m1 == free.m1 == air.m1
+    assert cp.log_a2 == air.log_a2 and cp.m1 == air.m1 and free.m1 == 3.0
     if air.m1 == 3.0:
         assert air.log_a1 - cp.log_a1 == pytest.approx(0.400, abs=1e-9)
         assert air.log_a1 - free.log_a1 == pytest.approx(math.log10(3), abs=1e-3)
