@@ -14,6 +14,9 @@ REPO = Path(__file__).resolve().parent.parent
 ASTM = [-2, 1, -3, 5, -1, 3, -4, 4, -2]
 ASTM_CYCLES = [[3, -0.5, 0.5], [4, -1, 0.5], [4, 1, 1], [8, 1, 0.5], [9, 0.5, 0.5],
                [8, 0, 0.5], [6, 1, 0.5]]
+# By hand (ASTM E1049 5.4.4): 3 and 4 close as halves holding the start point, 4 as a full
+# cycle, 8 (-3 to 5) as a half when -4 comes; the residue 5, -4, 4, -2 is left: 9, 8, 6.
+ASTM_RESIDUE_RANGES = [9, 8, 6]
 
 
 def test_contract_output_on_a_csv_in_a_subprocess(tmp_path):
@@ -23,10 +26,18 @@ def test_contract_output_on_a_csv_in_a_subprocess(tmp_path):
                            '--json'], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
-    assert set(result) == {'cycles', 'damage'}
+    assert set(result) == {'cycles', 'damage', 'residue_damage'}
     assert result['cycles'] == [[r * 1e7, m * 1e7, n] for r, m, n in ASTM_CYCLES]
     cycles = np.array(result['cycles'])
     assert result['damage'] == parse_sn_curve('B1').damage(cycles[:, 0], cycles[:, 2])
+    # 30 ... 90 MPa, all below the B1 knee (106.97 MPa): m = 5, log a = 17.146.
+    s_residue = 10.0 * np.array(ASTM_RESIDUE_RANGES)
+    assert result['residue_damage'] == pytest.approx(
+        np.sum(0.5 * s_residue ** 5) / 10 ** 17.146, rel=1e-12)
+    s_closed = 10.0 * np.array([3, 4, 4, 8])
+    n_closed = np.array([0.5, 0.5, 1, 0.5])
+    assert result['damage'] - result['residue_damage'] == pytest.approx(
+        np.sum(n_closed * s_closed ** 5) / 10 ** 17.146, rel=1e-12)
 
 
 def test_column_and_curve_and_npy(tmp_path, capsys):
@@ -42,6 +53,9 @@ def test_column_and_curve_and_npy(tmp_path, capsys):
     s = np.array([3, 4, 4, 8, 9, 8, 6]) * 20.0   # MPa
     n = np.array([0.5, 0.5, 1, 0.5, 0.5, 0.5, 0.5])
     assert from_csv['damage'] == pytest.approx(np.sum(n * s ** 4) / 10 ** 15.117, rel=1e-12)
+    s_residue = 20.0 * np.array(ASTM_RESIDUE_RANGES)
+    assert from_csv['residue_damage'] == pytest.approx(
+        np.sum(0.5 * s_residue ** 4) / 10 ** 15.117, rel=1e-12)
 
 
 @pytest.mark.parametrize('content, expected', [

@@ -8,11 +8,14 @@ import pytest
 
 from g25_dynamics import cases
 from g25_dynamics.damping import identify_damping
+from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io.params_file import load_params
 from g25_monitor.cli import main
+from g25_monitor.commands.simulate import damage_parts
 
 PARAMS = load_params()
-KEYS = ['case', 'duration_s', 'max_abs_tip_deflection_m', 'max_abs_base_stress_pa', 'damage']
+KEYS = ['case', 'duration_s', 'max_abs_tip_deflection_m', 'max_abs_base_stress_pa', 'damage',
+        'closed_damage', 'residue_damage']
 
 
 def simulate(capsys, *args):
@@ -29,6 +32,9 @@ def test_every_case_follows_the_contract(capsys, case):
     assert set(result['max_abs_base_stress_pa']) == {'x', 'z'}
     assert result['duration_s'] == pytest.approx(cases.scenario(case, PARAMS).duration_s)
     assert 0 <= result['damage'] < 1
+    assert result['closed_damage'] >= 0 and result['residue_damage'] >= 0
+    assert result['closed_damage'] + result['residue_damage'] == pytest.approx(
+        result['damage'], rel=1e-12)
     # Dead weight is on by default: the tip sags and the base chord carries it.
     assert result['max_abs_tip_deflection_m']['z'] > 0.1
     assert result['max_abs_base_stress_pa']['z'] > 1e7
@@ -51,7 +57,12 @@ def test_free_decay_time_series_gives_back_the_damping_it_was_built_with(capsys,
 @pytest.mark.slow
 def test_operational_cycle_is_thesis_chapter_5(capsys):
     result = simulate(capsys, 'operational-cycle')
-    assert list(result)[:5] == KEYS
+    assert list(result)[:7] == KEYS
+    for record in (result, *result['steps'], result['real_transfer']):
+        assert record['closed_damage'] + record['residue_damage'] == pytest.approx(
+            record['damage'], rel=1e-12)
+    assert result['closed_damage'] == pytest.approx(
+        sum(s['closed_damage'] for s in result['steps']), rel=1e-12)
     steps = {s['step']: s['damage'] for s in result['steps']}
     assert len(steps) == 4
     # Without gravity (the thesis's steps) the return manoeuvres are the outward ones mirrored:
@@ -65,6 +76,22 @@ def test_operational_cycle_is_thesis_chapter_5(capsys):
     assert lives[1] > lives[0]    # more material damping, less damage per cycle
     assert result['real_transfer']['damage'] > 0
     assert result['thesis'] == {'damage': 1e-6, 'life_cycles': 1e6}
+
+
+def test_damage_splits_into_closed_cycles_and_residue_as_counted_by_hand():
+    # The ASTM E1049 history (thesis Table D.1) in 10 MPa steps on sigma_x, sigma_z = 0: every
+    # hot spot sees +-sigma_x, the same ranges. By hand: 3, 4 (halves holding the start
+    # point), 4 (full), 8 (half) close; the residue 5, -4, 4, -2 leaves halves of 9, 8, 6.
+    # All below the B1 knee (106.97 MPa): m = 5, log a = 17.146.
+    history = np.array([-2, 1, -3, 5, -1, 3, -4, 4, -2]) * 1e7
+    series = {'time_s': 0.1 * np.arange(history.size), 'base_stress_x_pa': history,
+              'base_stress_z_pa': np.zeros(history.size)}
+    parts = damage_parts(series, parse_sn_curve('B1'))
+    closed = (0.5 * 30 ** 5 + 0.5 * 40 ** 5 + 40 ** 5 + 0.5 * 80 ** 5) / 10 ** 17.146
+    residue = 0.5 * (90 ** 5 + 80 ** 5 + 60 ** 5) / 10 ** 17.146
+    assert parts['closed_damage'] == pytest.approx(closed, rel=1e-12)
+    assert parts['residue_damage'] == pytest.approx(residue, rel=1e-12)
+    assert parts['damage'] == parts['closed_damage'] + parts['residue_damage']
 
 
 @pytest.mark.parametrize('length', ['30', '-1', 'nan'])

@@ -2,14 +2,15 @@
 
 FILE is a CSV with one stress value in Pa per line, or with ``--column N`` the N-th
 comma-separated field (from 0) of each line; or a ``.npy`` array (1-D, or 2-D with a column).
-Blank lines are skipped. The residue is counted as half cycles.
+Blank lines are skipped. The residue is counted as half cycles; ``residue_damage`` is the
+part of the damage that closing it at the end of the file adds.
 """
 import math
 from pathlib import Path
 
 import numpy as np
 
-from g25_fatigue.rainflow import rainflow_cycles
+from g25_fatigue.rainflow import StreamingRainflow
 from g25_fatigue.sn_curve import parse_sn_curve
 
 
@@ -98,12 +99,16 @@ def run(args):
     curve = parse_sn_curve(args.sn_curve)
     path = Path(args.file)
     reader = read_npy_stress if path.suffix == '.npy' else read_csv_stress
-    cycles = rainflow_cycles(reader(path, column))
-    return {'cycles': cycles.tolist(), 'damage': curve.damage(cycles[:, 0], cycles[:, 2])}
+    counter = StreamingRainflow()
+    closed = counter.push(reader(path, column))
+    residue = counter.close()
+    cycles = np.concatenate((closed, residue))
+    return {'cycles': cycles.tolist(), 'damage': curve.damage(cycles[:, 0], cycles[:, 2]),
+            'residue_damage': curve.damage(residue[:, 0], residue[:, 2])}
 
 
 def format_text(result):
     lines = ['range_pa mean_pa count']
     lines += [f'{r:.6g} {m:.6g} {c:g}' for r, m, c in result['cycles']]
-    lines.append(f'damage: {result["damage"]:.6g}')
+    lines.append(f'damage: {result["damage"]:.6g} (residue {result["residue_damage"]:.6g})')
     return '\n'.join(lines)

@@ -2,7 +2,8 @@
 
 Prints the case, its duration, the largest tip deflection and base stress and the Miner
 damage of the governing chord hot spot (residue closed as half cycles, as the thesis
-counts a finite record). ``operational-cycle`` is thesis chapter 5: luff -20 to 0 deg,
+counts a finite record), with its closed cycles' and its residue's parts.
+``operational-cycle`` is thesis chapter 5: luff -20 to 0 deg,
 slew 0 to 90 deg and back, luff 0 to -20 deg at full extension, each counted on its own,
 life = 1 / ΣD, for two damping values, beside a real transfer with dead weight and the
 extension and retraction included. With ``--out DIR`` the time series goes to
@@ -25,6 +26,8 @@ CSV_COLUMNS = ('time_s', 'tip_x_m', 'tip_z_m', 'tip_torsion_rad', 'base_stress_x
                'base_stress_z_pa')
 _SERIES_KEYS = ('time_s', 'tip_deflection_x_m', 'tip_deflection_z_m', 'tip_torsion_rad',
                 'base_stress_x_pa', 'base_stress_z_pa')
+DAMAGE_KEYS = ('damage', 'closed_damage', 'residue_damage')
+"""The damage fields of a record: damage = closed_damage + residue_damage."""
 THESIS_DAMAGE_PER_CYCLE = 1.0e-6
 """Thesis Table 5.2: about 1e-6 per operational cycle, about 1e6 cycles of life."""
 
@@ -44,15 +47,21 @@ def add_parser(subparsers):
     return p
 
 
-def case_damage(series, curve):
-    """Governing hot-spot damage of a finite record, the residue closed as half cycles."""
+def damage_parts(series, curve):
+    """``damage``, ``closed_damage`` and ``residue_damage`` of a finite record's governing
+    hot spot (the one with the most damage once the residue is closed as half cycles), so
+    that damage = closed_damage + residue_damage."""
     acc = MinerAccumulator(curve)
     acc.push(series['time_s'], series['base_stress_x_pa'], series['base_stress_z_pa'])
-    return float(np.max(acc.damage + acc.residue_damage))
+    closed, residue = acc.damage, acc.residue_damage
+    spot = int(np.argmax(closed + residue))
+    return dict(zip(DAMAGE_KEYS, (float(closed[spot] + residue[spot]), float(closed[spot]),
+                                  float(residue[spot]))))
 
 
 def summary(name, series, damage):
-    """The contract's summary object of one simulated record."""
+    """The contract's summary object of one simulated record; ``damage`` as
+    :func:`damage_parts` gives it."""
     def peak(key):
         return float(np.max(np.abs(series[key])))
     return {'case': name, 'duration_s': float(series['time_s'][-1]),
@@ -60,7 +69,7 @@ def summary(name, series, damage):
                                          'z': peak('tip_deflection_z_m')},
             'max_abs_base_stress_pa': {'x': peak('base_stress_x_pa'),
                                        'z': peak('base_stress_z_pa')},
-            'damage': damage}
+            **damage}
 
 
 def concatenate(records):
@@ -82,7 +91,7 @@ def operational_cycle(params, length, config, curve):
         for step in cases.operational_cycle_steps(p, length):
             record = cases.run_scenario(p, step, thesis_config)
             records.append(record)
-            steps.append({'step': step.name, 'damage': case_damage(record, curve)})
+            steps.append({'step': step.name, **damage_parts(record, curve)})
         return records, steps
 
     records, steps = thesis_steps(params)
@@ -91,14 +100,15 @@ def operational_cycle(params, length, config, curve):
     doubled = replace(params, damping=replace(params.damping, kelvin_voigt_eta_s=2 * eta))
     total_doubled = sum(step['damage'] for step in thesis_steps(doubled)[1])
     transfer = cases.run_scenario(params, cases.real_transfer(params), config)
-    transfer_damage = case_damage(transfer, curve)
+    transfer_damage = damage_parts(transfer, curve)
     series = concatenate(records)
-    result = summary('operational-cycle', series, total)
+    result = summary('operational-cycle', series,
+                     {key: sum(step[key] for step in steps) for key in DAMAGE_KEYS})
     result.update({
         'steps': steps,
         'life_cycles': _life(total),
         'life_cycles_by_eta': {f'{eta:g}': _life(total), f'{2 * eta:g}': _life(total_doubled)},
-        'real_transfer': {'damage': transfer_damage, 'life_cycles': _life(transfer_damage),
+        'real_transfer': {**transfer_damage, 'life_cycles': _life(transfer_damage['damage']),
                           'duration_s': float(transfer['time_s'][-1])},
         'thesis': {'damage': THESIS_DAMAGE_PER_CYCLE, 'life_cycles': 1 / THESIS_DAMAGE_PER_CYCLE},
     })
@@ -150,7 +160,7 @@ def run(args):
         result, series = operational_cycle(params, length, config, curve)
     else:
         series = cases.run_scenario(params, cases.scenario(args.case, params, length), config)
-        result = summary(args.case, series, case_damage(series, curve))
+        result = summary(args.case, series, damage_parts(series, curve))
     if args.out:
         write_outputs(args.out, args.case, series)
     return result
