@@ -273,6 +273,13 @@ def test_coverage_gaps_and_services_across_a_restart(ros_env, tmp_path):
         assert described['sn_curve'] == curve.to_dict()
         assert set(described['damage']) == set(described['residue_damage']) \
             == {'+x+z', '+x-z', '-x+z', '-x-z'}
+        # One alternation of +-50 MPa from the old file to here (the residue carries on over
+        # gaps and the restart): each reversal closes the range before it as a half cycle
+        # holding the start point, so the residue is the last range and the pending last
+        # sample, two halves of 100 MPa at every hot spot; B1 below its knee: m 5, log a 17.146.
+        residue = 100.0 ** 5 / 10 ** 17.146
+        for spot in described['residue_damage'].values():
+            assert spot == pytest.approx(residue, rel=1e-12)
         # The remaining life is taken over the covered time: gaps are not calm.
         d = max(described['damage'].values())
         assert d > old.governing_damage
@@ -280,7 +287,10 @@ def test_coverage_gaps_and_services_across_a_restart(ros_env, tmp_path):
             (1 - d) / (d / described['covered_s']) / (365.25 * 86400), rel=1e-9)
         def coverage(status):
             values = {kv.key: kv.value for kv in status.values}
-            return values.get('gap_count') == '2' and 'covered_s' in values[
+            residues = [float(values.get(f'hot spot {spot} residue damage', 'nan'))
+                        for spot in described['residue_damage']]
+            return all(math.isclose(r, residue, rel_tol=1e-12) for r in residues) \
+                and values.get('gap_count') == '2' and 'covered_s' in values[
                 'remaining_life_basis'] and float(values['covered_s']) == pytest.approx(
                     15.99 - gaps, abs=1e-5) and float(values['gap_s']) == pytest.approx(
                         gaps, abs=1e-5)

@@ -13,6 +13,9 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
+from g25_fatigue.miner import hot_spot_stresses
+from g25_fatigue.rainflow import StreamingRainflow
+from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, contract, seatrial
 from g25_io.mcap import TYPESTORE
 from g25_monitor.cli import main
@@ -150,6 +153,21 @@ def test_contract_json_output_bag_and_report_in_a_subprocess(trial, tmp_path, ca
     assert len(damage) == counts['g25/remaining_life'] == math.ceil(result['duration_s'])
     assert damage[-1] == result['damage'] and np.all(np.diff(damage) >= 0)
     assert outputs['g25/remaining_life'][-1].data == result['remaining_life_years']
+    # The residue's damage, counted apart from the replay's accumulator: each hot spot of the
+    # output stress through one rainflow counter, the governing one (most closed damage) its
+    # residue closed as half cycles at the end.
+    curve = parse_sn_curve('B1')
+    closed, residue = [], []
+    for sigma in hot_spot_stresses(stress[:, 0], stress[:, 2]):
+        counter = StreamingRainflow()
+        cycles = counter.push(sigma)
+        closed.append(curve.damage(cycles[:, 0], cycles[:, 2]))
+        cycles = counter.close()
+        residue.append(curve.damage(cycles[:, 0], cycles[:, 2]))
+    governing = int(np.argmax(closed))
+    assert result['damage'] == pytest.approx(closed[governing], rel=1e-9, abs=0)
+    assert result['residue_damage'] == pytest.approx(residue[governing], rel=1e-9, abs=0)
+    assert result['residue_damage'] > 0
     # The report: a PNG image.
     png = (out / 'report.png').read_bytes()
     assert png[:8] == b'\x89PNG\r\n\x1a\n' and png[12:16] == b'IHDR'
