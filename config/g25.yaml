@@ -59,7 +59,7 @@ joints:
   luff_min_rad: -0.4363                # [thesis 4.4.1] -25 deg: the -20 deg manoeuvre with margin
   luff_max_rad: 0.4363                 # [assumed] +25 deg
   luff_rate_rad_s: 0.03840             # [thesis 4.4.1] 2.2 deg/s
-  luff_torque_n_m: 4.35e+5             # [thesis 4.4.1] 477 kN m less the dead-weight moment
+  luff_torque_n_m: 4.77e+5             # [thesis 4.4.1] the luffing cylinders; they also carry the dead-weight moment
   slew_rate_rad_s: 0.17453             # [thesis 4.4.2] 10 deg/s
   slew_torque_n_m: 3.18e+5             # [thesis 4.4.2]
   telescope_acceleration_m_s2: 0.5     # [assumed] T-boom winch: 1 m/s reached in 2 s

@@ -245,6 +245,18 @@ def rotation_inertia(mesh):
         mesh.mass_per_length, mesh.nodes[:-1], mesh.element_lengths)))
 
 
+def dead_weight_moment(mesh, gravity_normal):
+    """Moment of the boom's own weight about the hinge axis, g_n ∫ ρA y dy (N*m).
+
+    ``gravity_normal`` (m/s^2) is the gravity component normal to the boom in the plane of
+    the drive (g cos φ for the luff at a level deck; zero for the slew there, whose axis is
+    vertical). It is the static moment the drive carries: the torque of a luff or slew drive
+    less this moment is what accelerates the gangway (thesis 4.4.1).
+    """
+    y0, le = mesh.nodes[:-1], mesh.element_lengths
+    return float(gravity_normal * np.sum(mesh.mass_per_length * le * (y0 + 0.5 * le)))
+
+
 def natural_frequencies(model, n_modes=None):
     """Undamped natural frequencies (rad/s, ascending) and mass-normalized mode shapes.
 

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from g25_dynamics import beam
+from g25_dynamics import beam, inputs, kernel
+from g25_dynamics.joints import JOINT_NAMES
 from g25_dynamics.simulator import Simulator, SimulatorConfig
 
 SAMPLE_RATE_HZ = 200.0
@@ -38,30 +39,68 @@ class Scenario:
     initial_tip_force_n: float = 0.0
     joint_targets: list = field(default_factory=list)   # [(t, {joint: position})]
     tip_forces: list = field(default_factory=list)      # [(t, force)]
-    efforts: object = None                              # t -> {joint: N*m}
+    efforts: object = None                              # (t0, t1) -> {joint: mean N*m}
     deck_heave: object = None                           # t (array) -> heave acceleration m/s^2
     wind: object = None                                 # t (array) -> (n, 3) m/s in deck
+    initial_rates: dict = field(default_factory=dict)   # {joint: rad/s or m/s} at t = 0
+    initial_sag: bool = False  # dead weight off: start from its static deflection all the same
 
     def times(self):
-        return np.arange(1, int(round(self.duration_s * SAMPLE_RATE_HZ)) + 1) / SAMPLE_RATE_HZ
+        """Sample times (s) from 0 to the duration at :data:`SAMPLE_RATE_HZ`."""
+        return np.arange(0, int(round(self.duration_s * SAMPLE_RATE_HZ)) + 1) / SAMPLE_RATE_HZ
 
 
-def bang_coast_bang_torque(t, torque, inertia, rate, travel, start=0.0):
-    """Drive torque (N*m) of a rest-to-rest move of ``travel`` (rad) at most ``rate`` (rad/s).
+@dataclass(frozen=True)
+class BangCoastBang:
+    """Rest-to-rest move of ``travel`` (rad) at most ``rate`` (rad/s) from ``start`` (s).
 
-    Full ``torque`` until the rate is reached, no torque while coasting (no friction, thesis
-    5.6), full counter-torque to stop: the thesis's luff and slew input profiles (Fig. 4.14,
-    4.17) for a rigid ``inertia`` (kg*m^2). Negative ``travel`` reverses the signs.
+    ``torque`` (N*m) beyond the dead-weight moment until the rate is reached, none while
+    coasting (no friction, thesis 5.6), as much against the motion to stop on the target: the
+    thesis's luff and slew input profiles (Fig. 4.14, 4.17) for a rigid ``inertia``
+    (kg*m^2). Negative ``travel`` reverses the signs. Every quantity is exact in closed form.
     """
-    sign = math.copysign(1.0, travel)
-    accel_time = inertia * rate / torque
-    coast_time = abs(travel) / rate - accel_time
-    t = np.asarray(t, dtype=float) - start
-    out = np.zeros_like(t)
-    out[(t >= 0) & (t < accel_time)] = sign * torque
-    stop = accel_time + coast_time
-    out[(t >= stop) & (t < stop + accel_time)] = -sign * torque
-    return out
+
+    torque: float
+    inertia: float
+    rate: float
+    travel: float
+    start: float = 0.0
+
+    @property
+    def accel_time(self):
+        """Duration (s) of each torque pulse, I ω / T."""
+        return self.inertia * self.rate / self.torque
+
+    @property
+    def stop_time(self):
+        """Time (s, from ``start``) the counter-torque begins: |travel| / rate."""
+        return abs(self.travel) / self.rate
+
+    def _phases(self, t):
+        t = np.asarray(t, dtype=float) - self.start
+        return (np.clip(t, 0.0, self.accel_time),
+                np.clip(t - self.stop_time, 0.0, self.accel_time))
+
+    def excess_torque(self, t):
+        """Torque beyond the dead-weight moment (N*m) at ``t`` (s)."""
+        t = np.asarray(t, dtype=float) - self.start
+        sign = math.copysign(self.torque, self.travel)
+        return np.where((t >= 0) & (t < self.accel_time), sign, 0.0) - \
+            np.where((t >= self.stop_time) & (t < self.stop_time + self.accel_time), sign, 0.0)
+
+    def impulse(self, t):
+        """∫ excess torque dt from ``start`` to ``t`` (N*m*s)."""
+        up, down = self._phases(t)
+        return math.copysign(self.torque, self.travel) * (up - down)
+
+    def angle(self, t):
+        """Rigid-body angle (rad) from the start angle at ``t`` (s): ∫∫ torque / inertia."""
+        up, down = self._phases(t)
+        t = np.asarray(t, dtype=float) - self.start
+        pulse = self.accel_time
+        a = math.copysign(self.torque, self.travel) / self.inertia
+        return a * (0.5 * up**2 + pulse * np.clip(t - pulse, 0.0, None)
+                    - 0.5 * down**2 - pulse * np.clip(t - self.stop_time - pulse, 0.0, None))
 
 
 def half_sine_pulse(t, peak, duration, start=0.0):
@@ -77,14 +116,52 @@ def rigid_inertia(params, plane, length):
     return base + beam.rotation_inertia(beam.stepped_mesh(params, length))
 
 
-def _torque_move(params, plane, length, start, travel):
+def holding_torque(params, plane, length, luff):
+    """Drive torque (N*m) that holds the boom against its weight at a level deck: the luff's
+    dead-weight moment at luff angle ``luff`` (rad), g cos φ ∫ ρA y dy; none for the slew,
+    whose axis is vertical there."""
+    if plane != 'vertical':
+        return np.zeros_like(np.asarray(luff, dtype=float))
+    weight = beam.dead_weight_moment(beam.stepped_mesh(params, length), params.loads.gravity_m_s2)
+    return weight * np.cos(luff)
+
+
+def torque_move(params, plane, length, angle, travel, start=0.0):
+    """The :class:`BangCoastBang` of a torque-driven move of ``travel`` (rad) from ``angle``
+    (rad) at ``start`` (s), level deck: the drive's torque limit less the largest dead-weight
+    moment on the way is its excess (thesis 4.4.1: 477 kN*m less the dead weight's)."""
     j = params.joints
-    torque, rate = ((j.luff_torque_n_m, j.luff_rate_rad_s) if plane == 'vertical'
-                    else (j.slew_torque_n_m, j.slew_rate_rad_s))
-    inertia = rigid_inertia(params, plane, length)
+    limit, rate = ((j.luff_torque_n_m, j.luff_rate_rad_s) if plane == 'vertical'
+                   else (j.slew_torque_n_m, j.slew_rate_rad_s))
+    lo, hi = sorted((angle, angle + travel))
+    widest = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))  # where cos φ is largest
+    excess = limit - float(holding_torque(params, plane, length, widest))
+    return BangCoastBang(excess, rigid_inertia(params, plane, length), rate, travel, start)
+
+
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(3)
+
+
+def drive_efforts(params, plane, length, angle, moves):
+    """Efforts (t0, t1) -> {joint: N*m} of the torque-driven ``moves`` (:func:`torque_move`,
+    one after the other) from ``angle`` (rad): the excess plus the holding torque on the
+    rigid-body path, as the mean over the sample interval, the excess's exactly (the pulses'
+    switching times fall between samples), the holding torque's by 3-point Gauss."""
     joint = 'luff' if plane == 'vertical' else 'slew'
-    return lambda t: {joint: float(bang_coast_bang_torque(t, torque, inertia, rate, travel,
-                                                          start))}
+
+    def efforts(t0, t1):
+        mid, half = 0.5 * (t0 + t1), 0.5 * (t1 - t0)
+        path = angle + sum(m.angle(mid + half * _GAUSS_NODES) for m in moves)
+        hold = 0.5 * _GAUSS_WEIGHTS @ holding_torque(params, plane, length, path)
+        excess = sum(m.impulse(t1) - m.impulse(t0) for m in moves) / (t1 - t0)
+        return {joint: float(excess + hold)}
+    return efforts
+
+
+def _torque_move(params, plane, length, angle, travel):
+    """:func:`drive_efforts` of one move of ``travel`` (rad) from ``angle`` at t = 0."""
+    return drive_efforts(params, plane, length, angle,
+                         [torque_move(params, plane, length, angle, travel)])
 
 
 def scenario(name, params, length=None):
@@ -113,27 +190,38 @@ def scenario(name, params, length=None):
     if name == 'luff':
         start_pose = dict(pose, luff=-deg20)
         return Scenario(name, 20.0, start_pose, config={'luff_drive': 'torque'},
-                        efforts=_torque_move(params, 'vertical', length, 0.0, deg20))
+                        efforts=_torque_move(params, 'vertical', length, -deg20, deg20))
     if name == 'slew':
         return Scenario(name, 20.0, pose, config={'slew_drive': 'torque'},
                         efforts=_torque_move(params, 'horizontal', length, 0.0, math.pi / 2))
     if name in ('telescope-extend', 'telescope-retract'):
+        # Thesis 4.4.3 (Fig. 4.21, 4.22): from the static deflection of the start length,
+        # at U_t from t = 0; without dead weight that deflection rings out as it telescopes.
         lo, hi = ext.retracted_length_m, ext.extended_length_m
         start, end = (lo, hi) if name == 'telescope-extend' else (hi, lo)
+        speed = math.copysign(ext.telescope_speed_m_s, end - start)
         travel_time = (hi - lo) / ext.telescope_speed_m_s
         return Scenario(name, travel_time + 15.0, dict(pose, telescope=start),
-                        joint_targets=[(0.0, {'telescope': end})])
+                        joint_targets=[(0.0, {'telescope': end})],
+                        initial_rates={'telescope': speed}, initial_sag=True)
     if name == 'drift-away':
         return Scenario(name, 10.0, pose, tip_forces=[(0.0, -params.loads.person_mass_kg * g)])
     raise ValueError(f'unknown case {name!r}; expected one of {", ".join(CASES)}')
 
 
-def operational_cycle_steps(params, length=None):
+DRIVE_MODELS = ('kinematic', 'torque')
+
+
+def operational_cycle_steps(params, length=None, drive='torque'):
     """Thesis chapter 5.1: the four manoeuvres of an operational cycle, each from rest.
 
-    Luff -20 to 0 deg, slew 0 to 90 deg, slew 90 to 0 deg, luff 0 to -20 deg, torque-driven,
-    at full extension by default, each followed by 10 s of ring-down.
+    Luff -20 to 0 deg, slew 0 to 90 deg, slew 90 to 0 deg, luff 0 to -20 deg, at full
+    extension by default, each followed by 10 s of ring-down or more. ``drive`` 'torque': the
+    thesis's torque profiles (:func:`torque_move`); 'kinematic': the target commanded at
+    t = 0, the drive on its own rate and acceleration limits, as the monitor runs it.
     """
+    if drive not in DRIVE_MODELS:
+        raise ValueError(f'drive must be one of {DRIVE_MODELS}, got {drive!r}')
     length = params.check_length(params.extension.extended_length_m if length is None
                                  else length)
     deg20, deg90 = math.radians(20.0), math.pi / 2
@@ -144,8 +232,12 @@ def operational_cycle_steps(params, length=None):
                                        ('luff 0 to -20 deg', 'luff', 0.0, -deg20)):
         plane = 'vertical' if joint == 'luff' else 'horizontal'
         pose = {'luff': 0.0, 'slew': 0.0, 'telescope': length, joint: start}
-        steps.append(Scenario(name, 20.0, pose, config={f'{joint}_drive': 'torque'},
-                              efforts=_torque_move(params, plane, length, 0.0, travel)))
+        if drive == 'torque':
+            steps.append(Scenario(name, 20.0, pose, config={f'{joint}_drive': 'torque'},
+                                  efforts=_torque_move(params, plane, length, start, travel)))
+        else:
+            steps.append(Scenario(name, 20.0, pose, config={f'{joint}_drive': 'kinematic'},
+                                  joint_targets=[(0.0, {joint: start + travel})]))
     return steps
 
 
@@ -158,14 +250,15 @@ def real_transfer(params):
     ext = params.extension
     lo, hi = ext.retracted_length_m, ext.extended_length_m
     deg20, deg90 = math.radians(20.0), math.pi / 2
-    luff_up = _torque_move(params, 'vertical', lo, 0.0, deg20)
-    slew_out = _torque_move(params, 'horizontal', lo, 12.0, deg90)
-    slew_back = _torque_move(params, 'horizontal', lo, 55.0, -deg90)
-    luff_down = _torque_move(params, 'vertical', lo, 67.0, -deg20)
+    luff = drive_efforts(params, 'vertical', lo, -deg20, [
+        torque_move(params, 'vertical', lo, -deg20, deg20),
+        torque_move(params, 'vertical', lo, 0.0, -deg20, start=67.0)])
+    slew = drive_efforts(params, 'horizontal', lo, 0.0, [
+        torque_move(params, 'horizontal', lo, 0.0, deg90, start=12.0),
+        torque_move(params, 'horizontal', lo, deg90, -deg90, start=55.0)])
 
-    def efforts(t):
-        return {'luff': luff_up(t)['luff'] + luff_down(t)['luff'],
-                'slew': slew_out(t)['slew'] + slew_back(t)['slew']}
+    def efforts(t0, t1):
+        return {**luff(t0, t1), **slew(t0, t1)}
 
     return Scenario('real transfer', 80.0, {'luff': -deg20, 'slew': 0.0, 'telescope': lo},
                     config={'luff_drive': 'torque', 'slew_drive': 'torque'},
@@ -179,15 +272,25 @@ CASES = ('free-decay', 'base-sine', 'base-pulse', 'wind', 'luff', 'slew', 'teles
 
 
 def run_scenario(params, case, config=SimulatorConfig()):
-    """Run a :class:`Scenario`; returns a dict of arrays keyed like the simulator outputs.
+    """Run a :class:`Scenario`; returns a dict of arrays keyed like the simulator outputs, with
+    the joint positions ``luff_rad``, ``slew_rad``, ``telescope_m`` and ``time_s``.
 
-    Inputs are fed in time order at each 200 Hz sample: events (joint targets, tip force)
-    due by then, drive torques, wind, then the deck sample, then ``advance``.
+    Inputs are fed in time order at each 200 Hz sample from t = 0 (the initial state): events
+    (joint targets, tip force) due by then, wind, then the deck sample, then ``advance``, then
+    the drive torques' mean over the interval to the next sample. A tip force changed at a sample steps
+    there exactly (:meth:`~g25_dynamics.simulator.Simulator.set_tip_force`).
     """
     config = replace(config, **case.config)
-    sim = Simulator(params, config, case.initial_joints, case.initial_tip_force_n)
-    times = case.times()
     g = params.loads.gravity_m_s2
+    # Without dead weight in the outputs the thesis's initial static deflection is the
+    # structure's own: that of a deck accelerating upwards at g until t = 0.
+    sag = inputs.deck_row([0.0, 0.0, 2.0 * g]) if case.initial_sag and not config.dead_weight \
+        else None
+    sim = Simulator(params, config, case.initial_joints, case.initial_tip_force_n,
+                    deck_sample=sag)
+    for joint, rate in case.initial_rates.items():
+        sim.state.drives[kernel.VELOCITY, JOINT_NAMES.index(joint)] = rate
+    times = case.times()
     heave = np.zeros_like(times) if case.deck_heave is None else case.deck_heave(times)
     forces = np.column_stack([np.zeros_like(times), np.zeros_like(times), g + heave])
     wind = None if case.wind is None else case.wind(times)
@@ -195,20 +298,22 @@ def run_scenario(params, case, config=SimulatorConfig()):
     keys = ('tip_deflection_x_m', 'tip_deflection_z_m', 'tip_torsion_rad', 'base_stress_x_pa',
             'base_stress_z_pa')
     out = {key: np.empty(times.size) for key in keys}
-    out['telescope_m'] = np.empty(times.size)
+    joints = {joint: np.empty(times.size) for joint in JOINT_NAMES}
     for k, t in enumerate(times):
         while targets and targets[0][0] <= t:
             sim.set_joints(targets.pop(0)[1])
         while tips and tips[0][0] <= t:
             sim.set_tip_force(tips.pop(0)[1])
-        if case.efforts is not None:
-            sim.set_joints({}, efforts=case.efforts(t))
         if wind is not None:
             sim.set_wind(wind[k])
         sim.set_deck_motion(t, forces[k])
         response = sim.advance(t)
         for key in keys:
             out[key][k] = getattr(response, key)
-        out['telescope_m'][k] = sim.joint_positions['telescope']
+        for joint, position in sim.joint_positions.items():
+            joints[joint][k] = position
+        if case.efforts is not None and k + 1 < times.size:
+            sim.set_joints({}, efforts=case.efforts(t, times[k + 1]))
     out['time_s'] = times
+    out.update(luff_rad=joints['luff'], slew_rad=joints['slew'], telescope_m=joints['telescope'])
     return out

@@ -68,15 +68,17 @@ KernelOptions = namedtuple('KernelOptions', [
     'dead_weight', 'luff_drive_torque', 'slew_drive_torque'])
 """Constants of a configuration: step (s), angular-acceleration cut-off (Hz), speed and wind
 resolutions (m/s), 1/2 rho C_D L_eff, first grid length and spacing (m), g (m/s^2), the drive
-and drag switches, the luff and slew drive torques (N m)."""
+and drag switches, the luff and slew drive torques (N m: the limits of the drives, which also
+carry the dead-weight moment)."""
 
 PlaneTables = namedtuple('PlaneTables', [
     'outputs', 'residual', 'up', 'down', 'dead_weight', 'node_velocity', 'node_wind',
-    'inertia', 'slot', 'A', 'B'])
+    'inertia', 'dead_weight_moment', 'slot', 'A', 'B'])
 """Tables of one plane indexed by grid point: ``outputs`` (G, m, n), ``residual`` (G, m, k),
 transfers ``up``/``down`` (G-1, n, n), ``dead_weight`` (G, m) static output per unit
 gravity, ``node_velocity``/``node_wind`` (quadratic drag, horizontal), ``inertia`` (G,) about
-the drive axis; transitions ``A`` (C, 3N, 3N), ``B`` (C, 3N, K) in slots ``slot`` (G, speed
+the drive axis, ``dead_weight_moment`` (G,) the boom's weight moment about it per unit gravity
+(kg m, :func:`g25_dynamics.beam.dead_weight_moment`); transitions ``A`` (C, 3N, 3N), ``B`` (C, 3N, K) in slots ``slot`` (G, speed
 levels, wind levels)."""
 
 
@@ -128,13 +130,39 @@ def dead_weight_outputs(table, length, grid_origin, grid_spacing, gravity_normal
     Gravity is slow beside the gangway's modes, so its response is the static one at the
     exact length: it follows the telescope without the grid's steps.
     """
-    last = table.shape[0] - 1
+    i, j, w = _grid_point(table.shape[0], length, grid_origin, grid_spacing)
+    return -gravity_normal * ((1.0 - w) * table[i] + w * table[j])
+
+
+@numba.njit(cache=True)
+def _grid_point(count, length, grid_origin, grid_spacing):
+    """Neighbouring grid points i, j and weight w of ``length`` (m) on a grid of ``count``
+    lengths: the value there is (1 - w) table[i] + w table[j]."""
+    last = count - 1
     if last == 0:
-        return -gravity_normal * table[0]
+        return 0, 0, 0.0
     u = min(max((length - grid_origin) / grid_spacing, 0.0), float(last))
     i = min(int(math.floor(u)), last - 1)
-    w = u - i
-    return -gravity_normal * ((1.0 - w) * table[i] + w * table[i + 1])
+    return i, i + 1, u - i
+
+
+@numba.njit(cache=True)
+def dead_weight_moment(table, length, grid_origin, grid_spacing, gravity_normal):
+    """Moment of the boom's weight about the drive axis at ``length`` (N m), g_n ∫ ρA y dy.
+
+    ``table`` (G,) holds :func:`g25_dynamics.beam.dead_weight_moment` per unit gravity at the
+    grid lengths, linear between them as the static dead weight is; ``gravity_normal``
+    (m/s^2) the gravity reading's component normal to the boom in the drive's plane.
+    """
+    i, j, w = _grid_point(table.shape[0], length, grid_origin, grid_spacing)
+    return gravity_normal * ((1.0 - w) * table[i] + w * table[j])
+
+
+@numba.njit(cache=True)
+def drive_acceleration(torque, moment, inertia):
+    """Acceleration limit of a drive (rad/s^2): the torque it has beyond the dead-weight
+    moment it carries, in either direction, on the rigid inertia (eq. 4.30, 4.33)."""
+    return max(torque - abs(moment), 0.0) / inertia
 
 
 @numba.njit(cache=True)
@@ -257,6 +285,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     A_h, B_h, slot_h, up_h, down_h = (horizontal.A, horizontal.B, horizontal.slot,
                                       horizontal.up, horizontal.down)
     inertia_v, inertia_h = vertical.inertia, horizontal.inertia
+    moment_v, moment_h = vertical.dead_weight_moment, horizontal.dead_weight_moment
     node_velocity, node_wind = horizontal.node_velocity, horizontal.node_wind
     out_v, res_v, dead_v = vertical.outputs, vertical.residual, vertical.dead_weight
     out_h, res_h, dead_h = horizontal.outputs, horizontal.residual, horizontal.dead_weight
@@ -316,8 +345,26 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 z_h[:] = _project(z_h, n_h_all, 1 if torque_h else 0,
                                   up_h[g] if up else down_h[g - 1])
                 grid_index[0] = g + 1 if up else g - 1
-            drives[MAX_ACCELERATION, 0] = options.luff_drive_torque / inertia_v[index]
-            drives[MAX_ACCELERATION, 1] = options.slew_drive_torque / inertia_h[index]
+            # The drives carry the dead-weight moment (thesis 4.4.1). A torque-driven angle
+            # meets it at the angle Newmark predicts for the step's end (second order: the
+            # moment of the start angle would lag it by a step, a drift of the rest angle).
+            ends = axes
+            if torque_v or torque_h:
+                luff_end, slew_end = moved[POSITION, 0], moved[POSITION, 1]
+                if torque_v:
+                    luff_end = z_v[0] + dt * z_v[n_v_all] + 0.5 * dt * dt * z_v[2 * n_v_all]
+                if torque_h:
+                    slew_end = z_h[0] + dt * z_h[n_h_all] + 0.5 * dt * dt * z_h[2 * n_h_all]
+                ends = boom_axes(luff_end, slew_end)
+            length = moved[POSITION, 2]
+            weight_v = dead_weight_moment(moment_v, length, options.grid_origin,
+                                          options.grid_spacing, _dot3(deck[GRAVITY], ends[2]))
+            weight_h = dead_weight_moment(moment_h, length, options.grid_origin,
+                                          options.grid_spacing, _dot3(deck[GRAVITY], ends[0]))
+            drives[MAX_ACCELERATION, 0] = drive_acceleration(options.luff_drive_torque,
+                                                             weight_v, inertia_v[index])
+            drives[MAX_ACCELERATION, 1] = drive_acceleration(options.slew_drive_torque,
+                                                             weight_h, inertia_h[index])
             # Loads at the end of the step: deck reading interpolated between samples.
             t_next = (steps[0] + 1) * dt
             span = deck_time[1] - deck_time[0]
@@ -343,10 +390,12 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 relative = normal - node_velocity[index] @ z_h[first:first + n_h]
                 loads_h[loads_h.size - n_h:] = node_wind[index] @ (
                     options.drag_factor * (relative * np.abs(relative) - normal * abs(normal)))
+            # The weight turns the boom down (-luff) and, pulling along -x_b (a gravity
+            # reading along +x_b, a rolled deck), towards +slew.
             if torque_v:
-                loads_v[3] = efforts[0]
+                loads_v[3] = efforts[0] - weight_v
             if torque_h:
-                loads_h[4] = efforts[1]
+                loads_h[4] = efforts[1] + weight_h
             _transition(A_v[slot_vertical], B_v[slot_vertical], z_v, loads_v, scratch_v)
             _transition(A_h[slot_horizontal], B_h[slot_horizontal], z_h, loads_h, scratch_h)
             if torque_v:

@@ -23,7 +23,11 @@ simulator sub-steps with a fixed Newmark-β step (thesis App. B.4) in the modal 
 
 With ``drive='torque'`` the luff or slew angle is a degree of freedom driven by the joint
 effort (the rotating-beam formulation of App. B.2, eq. 4.30, 4.33) instead of following the
-commanded position.
+commanded position. Either drive carries the dead-weight moment
+(:func:`g25_dynamics.beam.dead_weight_moment`) out of its torque (thesis 4.4.1): a torque drive's
+effort is the drive's whole torque, and a kinematic drive accelerates at most by the torque it
+has beyond that moment. The slew axis is vertical at a level deck, where the weight has no
+moment about it.
 """
 from dataclasses import dataclass, fields
 import math
@@ -31,7 +35,7 @@ import math
 import numba
 import numpy as np
 
-from g25_dynamics import inputs, kernel, transitions
+from g25_dynamics import beam, inputs, kernel, reduction, transitions
 from g25_dynamics.joints import JOINT_NAMES, tracking_state
 
 
@@ -170,8 +174,12 @@ class Simulator:
                                    for p in self.grid.vertical]),
                          np.array([b.slew_inertia_kg_m2 + p.rotation_inertia
                                    for p in self.grid.horizontal]))
+        self._weight_moment = tuple(np.array([beam.dead_weight_moment(p.model.mesh, 1.0)
+                                              for p in planes])
+                                    for planes in (self.grid.vertical, self.grid.horizontal))
+        deck = self._initial_deck(wind, deck_sample)
         targets = np.array([joints[n] for n in JOINT_NAMES])
-        positions, velocities = self._drive_motion(targets, joint_rates or {})
+        positions, velocities = self._drive_motion(targets, joint_rates or {}, deck)
         index = self.grid.index(positions[2])
         wind_params = params.wind
         drag_factor = 0.5 * wind_params.air_density_kg_m3 * wind_params.drag_coefficient * \
@@ -183,7 +191,7 @@ class Simulator:
             speed_resolution=config.speed_resolution_m_s,
             wind_resolution=config.wind_resolution_m_s, drag_factor=drag_factor,
             grid_origin=lengths[0],
-            grid_spacing=lengths[1] - lengths[0] if lengths.size > 1 else 1.0, gravity=g,
+            grid_spacing=self._grid_spacing, gravity=g,
             quadratic_drag=config.wind_drag == 'quadratic',
             luff_torque_driven=self.vertical.torque_driven,
             slew_torque_driven=self.horizontal.torque_driven,
@@ -194,29 +202,13 @@ class Simulator:
         drives[kernel.TARGET] = targets
         drives[kernel.RATE] = [j.luff_rate_rad_s, j.slew_rate_rad_s,
                                params.extension.telescope_speed_m_s]
-        drives[kernel.MAX_ACCELERATION] = [j.luff_torque_n_m / self._inertia[0][index],
-                                           j.slew_torque_n_m / self._inertia[1][index],
-                                           j.telescope_acceleration_m_s2]
-        deck = np.zeros((6, 3))
-        deck[kernel.PREVIOUS_FORCE] = deck[kernel.FORCE] = deck[kernel.GRAVITY] = [0.0, 0.0, g]
-        deck[kernel.WIND_VELOCITY] = inputs.wind_row(wind)[:3]
-        inputs.check_row(kernel.WIND, inputs.wind_row(wind), self.bounds)
-        if deck_sample is not None:
-            # The readings the first deck sample brings (applying it again at time 0
-            # changes nothing), so that the first output is that of the record's deck.
-            row = np.asarray(deck_sample, dtype=float)
-            inputs.check_row(kernel.DECK, row, self.bounds)
-            given = int(row[kernel.DECK_GIVEN])
-            deck[kernel.PREVIOUS_FORCE] = deck[kernel.FORCE] = row[0:3]
-            if given & kernel.OMEGA_GIVEN:
-                deck[kernel.ANGULAR_VELOCITY] = row[3:6]
-            if given & kernel.ORIENTATION_GIVEN:
-                deck[kernel.GRAVITY] = kernel.gravity_reading(row[6:10], g)
+        drives[kernel.MAX_ACCELERATION] = self._drive_accelerations(positions, deck)
         v_loads, h_loads = self._static_loads(tip_force_n, positions, deck)
         self.state = kernel.KernelState(
             steps=np.zeros(1, dtype=np.int64), grid_index=np.array([index]),
             awaiting_deck=np.ones(1, dtype=np.int64), deck_time_s=np.zeros(2),
-            tip_force_n=np.array([float(tip_force_n)]), efforts=np.zeros(2), drives=drives,
+            tip_force_n=np.array([float(tip_force_n)]),
+            efforts=self.holding_efforts(positions, deck), drives=drives,
             deck=deck,
             z_vertical=self.vertical.static_state(index, v_loads, positions[0]),
             z_horizontal=self.horizontal.static_state(index, h_loads, positions[1]),
@@ -231,6 +223,12 @@ class Simulator:
         self.run_rows(np.zeros(0), np.zeros(0, np.int64), np.zeros((0, kernel.ROW)))
 
     # -- state ------------------------------------------------------------------------------
+
+    @property
+    def _grid_spacing(self):
+        """Spacing of the length grid (m; 1 for a grid of one length)."""
+        lengths = self.grid.lengths
+        return float(lengths[1] - lengths[0]) if lengths.size > 1 else 1.0
 
     @property
     def time_s(self):
@@ -266,18 +264,54 @@ class Simulator:
         """The :class:`Response` at the time reached."""
         return Response.of(self.time_s, self.state.last)
 
-    def _drive_motion(self, targets, joint_rates):
+    def _initial_deck(self, wind, deck_sample):
+        """The deck readings (kernel layout) of the initial state: level and at rest, or those
+        the record's first deck sample brings (applying it again at time 0 changes nothing),
+        so that the first output is that of the record's deck; the wind in force."""
+        g = self.params.loads.gravity_m_s2
+        deck = np.zeros((6, 3))
+        deck[kernel.PREVIOUS_FORCE] = deck[kernel.FORCE] = deck[kernel.GRAVITY] = [0.0, 0.0, g]
+        deck[kernel.WIND_VELOCITY] = inputs.wind_row(wind)[:3]
+        inputs.check_row(kernel.WIND, inputs.wind_row(wind), self.bounds)
+        if deck_sample is not None:
+            row = np.asarray(deck_sample, dtype=float)
+            inputs.check_row(kernel.DECK, row, self.bounds)
+            given = int(row[kernel.DECK_GIVEN])
+            deck[kernel.PREVIOUS_FORCE] = deck[kernel.FORCE] = row[0:3]
+            if given & kernel.OMEGA_GIVEN:
+                deck[kernel.ANGULAR_VELOCITY] = row[3:6]
+            if given & kernel.ORIENTATION_GIVEN:
+                deck[kernel.GRAVITY] = kernel.gravity_reading(row[6:10], g)
+        return deck
+
+    def holding_efforts(self, positions, deck):
+        """Luff and slew torques (N m) that hold the boom at ``positions`` (rad, rad, m)
+        against its weight under the ``deck``'s gravity reading (kernel layout), as the
+        kernel forms the dead-weight moments."""
+        axes = kernel.boom_axes(positions[0], positions[1])
+        origin, spacing = self.grid.lengths[0], self._grid_spacing
+        weight_v, weight_h = (kernel.dead_weight_moment(table, positions[2], origin, spacing,
+                                                        float(deck[kernel.GRAVITY] @ axes[row]))
+                              for table, row in zip(self._weight_moment, (2, 0)))
+        return np.array([weight_v, -weight_h])
+
+    def _drive_accelerations(self, positions, deck):
+        """Acceleration limits of the luff, slew and telescope drives (rad/s^2, m/s^2) at
+        ``positions`` under the ``deck``'s gravity reading, as the kernel forms them."""
+        j = self.params.joints
+        index = self.grid.index(positions[2])
+        hold = self.holding_efforts(positions, deck)
+        return [kernel.drive_acceleration(j.luff_torque_n_m, hold[0], self._inertia[0][index]),
+                kernel.drive_acceleration(j.slew_torque_n_m, hold[1], self._inertia[1][index]),
+                j.telescope_acceleration_m_s2]
+
+    def _drive_motion(self, targets, joint_rates, deck):
         """Initial drive positions and velocities (rad, m; rad/s, m/s) for ``targets`` and
         ``joint_rates`` (see the class docstring); positions kept inside the joint ranges."""
-        j, b = self.params.joints, self.params.base
-        index = self.grid.index(targets[2])
+        j = self.params.joints
         limits = (j.luff_rate_rad_s, j.slew_rate_rad_s,
                   self.params.extension.telescope_speed_m_s)
-        accelerations = (j.luff_torque_n_m / (b.luff_inertia_kg_m2
-                                              + self.grid.vertical[index].rotation_inertia),
-                         j.slew_torque_n_m / (b.slew_inertia_kg_m2
-                                              + self.grid.horizontal[index].rotation_inertia),
-                         j.telescope_acceleration_m_s2)
+        accelerations = self._drive_accelerations(targets, deck)
         torque_driven = (self.config.luff_drive == 'torque', self.config.slew_drive == 'torque',
                          False)
         positions, velocities = targets.astype(float), np.zeros(3)
@@ -316,8 +350,10 @@ class Simulator:
         key = (self.vertical.count, self.horizontal.count)
         if self._tables_key != key:
             (v, h), (inertia_v, inertia_h) = self._grid_tables, self._inertia
-            self._tables_cache = (transitions.plane_tables(self.vertical, v, inertia_v),
-                                  transitions.plane_tables(self.horizontal, h, inertia_h))
+            weight_v, weight_h = self._weight_moment
+            self._tables_cache = (
+                transitions.plane_tables(self.vertical, v, inertia_v, weight_v),
+                transitions.plane_tables(self.horizontal, h, inertia_h, weight_h))
             self._tables_key = key
         return self._tables_cache
 
@@ -370,6 +406,14 @@ class Simulator:
         force = float(force_n)
         if not math.isfinite(force):
             raise ValueError(f'tip force is not finite: {force!r}')
+        # A step of the load, taken exactly at the time reached: displacement and velocity
+        # go on, the acceleration jumps by M⁻¹ f ΔF (Newmark's load at the step's end would
+        # ramp the step over one internal step, half a step late).
+        M, _, _, load_map = self.vertical.matrices(self.grid_index, 0.0, 0.0)
+        n = self.vertical.size
+        tip = reduction.VERTICAL_LOADS.index('tip_force')
+        self.state.z_vertical[2 * n:] += np.linalg.solve(M, load_map[:, tip]) * (
+            force - self.state.tip_force_n[0])
         self.state.tip_force_n[0] = force
 
     def set_deck_motion(self, stamp_s, linear_acceleration, angular_velocity=None,

@@ -205,7 +205,9 @@ def prepare_transitions(params, config):
             plane.A, plane.B = A, B
 
 
-def plane_tables(system, grid_tables, inertia):
+def plane_tables(system, grid_tables, inertia, weight_moment):
     """The :class:`g25_dynamics.kernel.PlaneTables` of a plane: its grid tables, the drive
-    inertia per grid point (kg m^2) and the transitions filed so far."""
-    return kernel.PlaneTables(*grid_tables, inertia, system.slot, system.A, system.B)
+    inertia (kg m^2) and dead-weight moment per unit gravity (kg m) per grid point and the
+    transitions filed so far."""
+    return kernel.PlaneTables(*grid_tables, inertia, weight_moment, system.slot, system.A,
+                              system.B)
