@@ -77,8 +77,9 @@ PlaneTables = namedtuple('PlaneTables', [
 """Tables of one plane indexed by grid point: ``outputs`` (G, m, n), ``residual`` (G, m, k),
 transfers ``up``/``down`` (G-1, n, n), ``dead_weight`` (G, m) static output per unit
 gravity, ``node_velocity``/``node_wind`` (quadratic drag, horizontal), ``inertia`` (G,) about
-the drive axis, ``dead_weight_moment`` (G,) the boom's weight moment about it per unit gravity
-(kg m, :func:`g25_dynamics.beam.dead_weight_moment`); transitions ``A`` (C, 3N, 3N), ``B`` (C, 3N, K) in slots ``slot`` (G, speed
+the drive axis, ``dead_weight_moment`` (G, 1 + n): the boom's weight moment about it per unit
+gravity (kg m, :func:`g25_dynamics.beam.dead_weight_moment`), then the mass centre's
+displacement normal to the boom per modal coordinate (kg, ∫ ρA w dy = Φᵀ M r); transitions ``A`` (C, 3N, 3N), ``B`` (C, 3N, K) in slots ``slot`` (G, speed
 levels, wind levels)."""
 
 
@@ -156,6 +157,15 @@ def dead_weight_moment(table, length, grid_origin, grid_spacing, gravity_normal)
     """
     i, j, w = _grid_point(table.shape[0], length, grid_origin, grid_spacing)
     return gravity_normal * ((1.0 - w) * table[i] + w * table[j])
+
+
+@numba.njit(cache=True, inline='always')
+def _mass_centre(table, index, z):
+    """∫ ρA w dy (kg m) of the elastic modal coordinates z[1:] of a torque-driven plane."""
+    total = 0.0
+    for c in range(table.shape[1]):
+        total += table[index, c] * z[1 + c]
+    return total
 
 
 @numba.njit(cache=True)
@@ -285,7 +295,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     A_h, B_h, slot_h, up_h, down_h = (horizontal.A, horizontal.B, horizontal.slot,
                                       horizontal.up, horizontal.down)
     inertia_v, inertia_h = vertical.inertia, horizontal.inertia
-    moment_v, moment_h = vertical.dead_weight_moment, horizontal.dead_weight_moment
+    moment_v, moment_h = vertical.dead_weight_moment[:, 0], horizontal.dead_weight_moment[:, 0]
+    centre_v, centre_h = vertical.dead_weight_moment[:, 1:], horizontal.dead_weight_moment[:, 1:]
     node_velocity, node_wind = horizontal.node_velocity, horizontal.node_wind
     out_v, res_v, dead_v = vertical.outputs, vertical.residual, vertical.dead_weight
     out_h, res_h, dead_h = horizontal.outputs, horizontal.residual, horizontal.dead_weight
@@ -365,6 +376,12 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                                                              weight_v, inertia_v[index])
             drives[MAX_ACCELERATION, 1] = drive_acceleration(options.slew_drive_torque,
                                                              weight_h, inertia_h[index])
+            # On a torque-driven angle the weight acts where the boom is: the elastic
+            # displacement of its mass centre ∫ ρA w dy, lever along the boom (first order).
+            if torque_v:
+                weight_v -= _dot3(deck[GRAVITY], ends[1]) * _mass_centre(centre_v, index, z_v)
+            if torque_h:
+                weight_h -= _dot3(deck[GRAVITY], ends[1]) * _mass_centre(centre_h, index, z_h)
             # Loads at the end of the step: deck reading interpolated between samples.
             t_next = (steps[0] + 1) * dt
             span = deck_time[1] - deck_time[0]

@@ -174,9 +174,9 @@ class Simulator:
                                    for p in self.grid.vertical]),
                          np.array([b.slew_inertia_kg_m2 + p.rotation_inertia
                                    for p in self.grid.horizontal]))
-        self._weight_moment = tuple(np.array([beam.dead_weight_moment(p.model.mesh, 1.0)
-                                              for p in planes])
-                                    for planes in (self.grid.vertical, self.grid.horizontal))
+        self._weight_moment = tuple(np.array([np.concatenate([[beam.dead_weight_moment(
+            p.model.mesh, 1.0)], p.modal_loads[:, 0]]) for p in planes])
+            for planes in (self.grid.vertical, self.grid.horizontal))
         deck = self._initial_deck(wind, deck_sample)
         targets = np.array([joints[n] for n in JOINT_NAMES])
         positions, velocities = self._drive_motion(targets, joint_rates or {}, deck)
@@ -290,7 +290,8 @@ class Simulator:
         kernel forms the dead-weight moments."""
         axes = kernel.boom_axes(positions[0], positions[1])
         origin, spacing = self.grid.lengths[0], self._grid_spacing
-        weight_v, weight_h = (kernel.dead_weight_moment(table, positions[2], origin, spacing,
+        weight_v, weight_h = (kernel.dead_weight_moment(table[:, 0], positions[2], origin,
+                                                        spacing,
                                                         float(deck[kernel.GRAVITY] @ axes[row]))
                               for table, row in zip(self._weight_moment, (2, 0)))
         return np.array([weight_v, -weight_h])
