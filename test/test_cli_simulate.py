@@ -41,6 +41,7 @@ def test_free_decay_time_series_gives_back_the_damping_it_was_built_with(capsys,
     table = np.loadtxt(tmp_path / 'timeseries.csv', delimiter=',', skiprows=1)
     assert table[-1, 0] == pytest.approx(result['duration_s'])
     assert (tmp_path / 'free-decay.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert table[0, 0] == 0.0   # the time series starts with the initial state
     t, z = table[:, 0], table[:, 2]
     estimate = identify_damping(t, z)
     # Released from rest about the unloaded shape: the first mode's decay, damped by C = eta K.
@@ -54,13 +55,24 @@ def test_operational_cycle_is_thesis_chapter_5(capsys):
     assert list(result)[:5] == KEYS
     steps = {s['step']: s['damage'] for s in result['steps']}
     assert len(steps) == 4
-    # Without gravity (the thesis's steps) the return manoeuvres are the outward ones mirrored:
-    # the same stress ranges, so the same damage (thesis 5.6).
-    assert steps['luff 0 to -20 deg'] == pytest.approx(steps['luff -20 to 0 deg'], rel=1e-9)
+    # The slew axis is vertical at a level deck: the weight has no moment about it, and the
+    # return slew is the outward one mirrored, the same stress ranges, the same damage (thesis
+    # 5.6). The luff drive carries the weight's moment, which breaks that symmetry for the luff.
     assert steps['slew 90 to 0 deg'] == pytest.approx(steps['slew 0 to 90 deg'], rel=1e-9)
     total = sum(steps.values())
     assert result['damage'] == pytest.approx(total)
     assert result['life_cycles'] == pytest.approx(1 / total)   # eq. 5.7
+    # The contract's fields are the monitor's drives (kinematic by default, config/monitor.yaml)
+    # and the figure for the fatigue node's remaining operational cycles is theirs.
+    assert result['drives'] == {'luff': 'kinematic', 'slew': 'kinematic'}
+    assert result['damage_per_operational_cycle'] == result['damage']
+    models = result['drive_models']
+    assert list(models) == ['kinematic', 'torque']
+    assert models['kinematic']['steps'] == result['steps']
+    for model in models.values():
+        assert model['damage'] == pytest.approx(sum(s['damage'] for s in model['steps']))
+        assert model['steps'][1]['damage'] == pytest.approx(model['steps'][2]['damage'],
+                                                            rel=1e-9)
     lives = list(result['life_cycles_by_eta'].values())
     assert lives[1] > lives[0]    # more material damping, less damage per cycle
     assert result['real_transfer']['damage'] > 0

@@ -148,7 +148,8 @@ def test_person_at_the_tip_is_the_initial_static_state_and_a_sudden_load_doubles
 
 @pytest.mark.parametrize('joint', ['luff', 'slew'])
 def test_near_rigid_torque_drive_satisfies_newtons_law(joint):
-    """T = I_total φ̈, I_total = I_b + ∫ ρA y² dy over the three segments (eq. 4.30, 4.33)."""
+    """T - M_dw = I_total φ̈, I_total = I_b + ∫ ρA y² dy over the three segments (eq. 4.30,
+    4.33), M_dw the dead-weight moment (thesis 4.4.1)."""
     drives = {'luff_drive': 'torque'} if joint == 'luff' else {'slew_drive': 'torque'}
     sim = Simulator(RIGID, dataclasses.replace(COARSE, **drives))
     torque = (PARAMS.joints.luff_torque_n_m if joint == 'luff'
@@ -164,9 +165,13 @@ def test_near_rigid_torque_drive_satisfies_newtons_law(joint):
     inertia = sum(rho_a * (b ** 3 - a ** 3) / 3 for a, b, rho_a in segments)
     inertia += (PARAMS.base.luff_inertia_kg_m2 if joint == 'luff'
                 else PARAMS.base.slew_inertia_kg_m2)
+    # The luff drive carries the weight's moment g ∫ ρA y dy at luff 0; the slew axis is
+    # vertical at a level deck, where the weight has no moment about it.
+    weight = G * sum(rho_a * (b ** 2 - a ** 2) / 2 for a, b, rho_a in segments) \
+        if joint == 'luff' else 0.0
     acceleration = 2 * np.polyfit(t, angle, 2)[0]
     # The base inertia alone is 0.3 % (luff) and 3 % (slew) of I_total.
-    assert abs(acceleration * inertia / torque - 1) < 1e-3   # measured 1e-5, 4e-6
+    assert abs(acceleration * inertia / (torque - weight) - 1) < 1e-3   # measured 1e-5, 4e-6
 
 
 # -- telescoping ----------------------------------------------------------------------------

@@ -5,7 +5,9 @@ damage of the governing chord hot spot (residue closed as half cycles, as the th
 counts a finite record). ``operational-cycle`` is thesis chapter 5: luff -20 to 0 deg,
 slew 0 to 90 deg and back, luff 0 to -20 deg at full extension, each counted on its own,
 life = 1 / ΣD, for two damping values, beside a real transfer with dead weight and the
-extension and retraction included. With ``--out DIR`` the time series goes to
+extension and retraction included; the steps run with both drive models (``drive_models``),
+the contract's fields and ``damage_per_operational_cycle`` with the monitor's
+(``--luff-drive``, ``--slew-drive``: kinematic by default, as in config/monitor.yaml). With ``--out DIR`` the time series goes to
 ``DIR/timeseries.csv`` and plots to ``DIR/*.png``.
 """
 from dataclasses import replace
@@ -40,6 +42,11 @@ def add_parser(subparsers):
     p.add_argument('--sn-curve', default='B1', metavar='CURVE', help='S-N curve (default B1)')
     p.add_argument('--no-dead-weight', action='store_true',
                    help='leave gravity out, as the thesis does (stresses are then dynamic only)')
+    for joint in ('luff', 'slew'):
+        p.add_argument(f'--{joint}-drive', choices=cases.DRIVE_MODELS, default='kinematic',
+                       help=f'operational-cycle: the {joint} drive of the monitor (its '
+                       f'{joint}_drive parameter), whose damage the contract\'s fields report '
+                       '(default kinematic)')
     p.set_defaults(func=run)
     return p
 
@@ -74,28 +81,50 @@ def concatenate(records):
     return {key: np.concatenate(value) for key, value in out.items()}
 
 
-def operational_cycle(params, length, config, curve):
-    """Thesis chapter 5 (Table 5.2, 5.5) and the real transfer, as one result dict."""
-    def thesis_steps(p):
+def operational_cycle(params, length, config, curve, drives=None):
+    """Thesis chapter 5 (Table 5.2, 5.5) and the real transfer, as one result dict.
+
+    ``drives`` ({'luff': model, 'slew': model}, default kinematic) are the monitor's drive
+    models: the contract's fields report the steps run with them; ``drive_models`` holds the
+    steps with each model for both joints.
+    """
+    drives = drives or {'luff': 'kinematic', 'slew': 'kinematic'}
+
+    def thesis_steps(p, models):
         thesis_config = replace(config, dead_weight=False)
         records, steps = [], []
-        for step in cases.operational_cycle_steps(p, length):
+        by_model = {model: cases.operational_cycle_steps(p, length, model)
+                    for model in set(models.values())}
+        for k, step in enumerate(by_model[models['luff']]):
+            joint = 'luff' if step.name.startswith('luff') else 'slew'
+            step = by_model[models[joint]][k]
             record = cases.run_scenario(p, step, thesis_config)
             records.append(record)
             steps.append({'step': step.name, 'damage': case_damage(record, curve)})
         return records, steps
 
-    records, steps = thesis_steps(params)
+    def model_summary(steps):
+        total = sum(step['damage'] for step in steps)
+        return {'steps': steps, 'damage': total, 'life_cycles': _life(total)}
+
+    models = {model: model_summary(thesis_steps(params, {'luff': model, 'slew': model})[1])
+              for model in cases.DRIVE_MODELS if drives != {'luff': model, 'slew': model}}
+    records, steps = thesis_steps(params, drives)
     total = sum(step['damage'] for step in steps)
+    if drives['luff'] == drives['slew']:
+        models[drives['luff']] = model_summary(steps)
     eta = params.damping.kelvin_voigt_eta_s
     doubled = replace(params, damping=replace(params.damping, kelvin_voigt_eta_s=2 * eta))
-    total_doubled = sum(step['damage'] for step in thesis_steps(doubled)[1])
+    total_doubled = sum(step['damage'] for step in thesis_steps(doubled, drives)[1])
     transfer = cases.run_scenario(params, cases.real_transfer(params), config)
     transfer_damage = case_damage(transfer, curve)
     series = concatenate(records)
     result = summary('operational-cycle', series, total)
     result.update({
         'steps': steps,
+        'drives': dict(drives),
+        'damage_per_operational_cycle': total,
+        'drive_models': {model: models[model] for model in cases.DRIVE_MODELS},
         'life_cycles': _life(total),
         'life_cycles_by_eta': {f'{eta:g}': _life(total), f'{2 * eta:g}': _life(total_doubled)},
         'real_transfer': {'damage': transfer_damage, 'life_cycles': _life(transfer_damage),
@@ -147,7 +176,8 @@ def run(args):
     config = SimulatorConfig(dead_weight=not args.no_dead_weight)
     curve = parse_sn_curve(args.sn_curve)
     if args.case == 'operational-cycle':
-        result, series = operational_cycle(params, length, config, curve)
+        result, series = operational_cycle(params, length, config, curve,
+                                           {'luff': args.luff_drive, 'slew': args.slew_drive})
     else:
         series = cases.run_scenario(params, cases.scenario(args.case, params, length), config)
         result = summary(args.case, series, case_damage(series, curve))
