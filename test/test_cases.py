@@ -145,9 +145,10 @@ def test_telescoping_rings_from_the_static_deflection_of_its_start(case, start, 
     vertical, _ = beam.gangway_models(PARAMS, start)
     sag = beam.static_deflection(vertical, beam.dead_weight_load(vertical, G))[vertical.tip]
     t, z, length = out['time_s'], out['tip_deflection_z_m'], out['telescope_m']
-    assert z[0] == pytest.approx(sag, rel=2e-3)
+    assert z[0] == pytest.approx(sag, rel=1e-9)                    # measured 4e-16
     assert length[1] - length[0] == pytest.approx(math.copysign(0.005, end - start), rel=1e-9)
     down = np.flatnonzero((z[:-1] > 0) & (z[1:] <= 0))     # downward zero crossings
     periods, at = np.diff(t[down]), length[down[1:]]
-    early, late = periods[np.abs(at - start) < 1.5].mean(), periods[np.abs(at - end) < 1.5].mean()
+    early, late = periods[np.abs(at - start) < 3].mean(), periods[np.abs(at - end) < 3].mean()
+    # Measured (within 3 m of each end): extending 0.67 to 1.04 s, retracting 0.96 to 0.62 s.
     assert (late > 1.2 * early) if end > start else (late < early / 1.2), (early, late)
