@@ -119,19 +119,23 @@ def test_rest_to_rest_moves_end_on_their_targets_and_the_luff_stays_below_yield(
 
 def test_free_decay_is_released_exactly_at_t_0():
     """Item 4a: the first period of the tip (minimum to minimum) on the literal parameters
-    against 2π/ω1 of the FE model: within 1e-3 (+0.20 % when the release lagged)."""
+    against the first mode's damped period 2π/ω_d of the FE model: within 1e-3 (+0.20 % when
+    the release lagged)."""
     params = load_params('config/g25_literal.yaml')
     out = cases.run_scenario(params, cases.scenario('free-decay', params),
                              SimulatorConfig(dead_weight=False))
     t, z = out['time_s'], out['tip_deflection_z_m']
     vertical, _ = beam.gangway_models(params, 25.0)
     omega, _ = beam.natural_frequencies(vertical, 1)
-    exact = 2 * math.pi / omega[0]                                 # 0.653211 s
+    zeta = params.damping.kelvin_voigt_eta_s * omega[0] / 2        # C = η K: ζ = η ω / 2
+    exact = 2 * math.pi / (omega[0] * math.sqrt(1 - zeta**2))      # damped, 0.653194 s
     assert t[0] == 0.0 and z[0] < 0 and z[0] == z.min()             # released from the sag
     i = np.argmax(z[:200]) + np.argmin(z[np.argmax(z[:200]):400])
     a, b, c = z[i - 1:i + 2]
     first = t[i] + 0.5 * (a - c) / (a - 2 * b + c) * (t[1] - t[0])
-    assert abs(first / exact - 1) < 1e-3                           # measured 6.4e-5
+    # Measured 0.653253 s, +9.0e-5: Newmark's period error (ω Δt)²/12 = 4.8e-5 and the
+    # higher modes in the tip's first minimum.
+    assert abs(first / exact - 1) < 1e-3
 
 
 @pytest.mark.parametrize('case, start, end', [('telescope-extend', 16.0, 25.0),
