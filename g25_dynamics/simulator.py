@@ -135,7 +135,8 @@ class Simulator:
         (:func:`g25_dynamics.joints.tracking_state`), behind its initial joint, which stays
         its target; the initial state is the static equilibrium there (a constant rate loads
         the structure no more than rest does). Without it, or for a torque-driven joint, the
-        drive starts at rest on its target.
+        drive starts at rest on its target; a torque drive with the effort that holds it there
+        (:meth:`holding_efforts`) until one is given.
     deck_sample : ndarray (ROW,), optional
         The deck sample the record starts with (:func:`g25_dynamics.inputs.deck_row`): the
         initial static equilibrium includes its acceleration (the specific force less its
