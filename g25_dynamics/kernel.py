@@ -1,7 +1,9 @@
 """Compiled stepping loop of the :class:`~g25_dynamics.simulator.Simulator`.
 
 One call advances both planes through a run of input rows: per internal step the joint drives
-move (:func:`g25_dynamics.joints.drive_step`), the modal basis follows the telescope length
+move (:func:`g25_dynamics.joints.drive_step`; the luff and slew drives carry the dead-weight
+moment, a kinematic one accelerating by the torque beyond it, a torque-driven angle driven by
+its effort less it), the modal basis follows the telescope length
 over the precomputed grid (state projected, :mod:`g25_dynamics.reduction`), the deck reading
 is interpolated between samples, the loads are formed in the boom axes and the Newmark
 transition z <- A z + B s of the current configuration is applied. A configuration (length,
