@@ -92,30 +92,52 @@ def rotation_inertia(mass_per_length, y_start, le):
     return mass_per_length * (y_end**3 - y_start**3) / 3.0
 
 
-def transport_damping(mass_per_length, speed, le):
-    """Coriolis (gyroscopic) matrix of an axially moving beam element (eq. 4.34, B.5).
+def transport_gradient(mass_per_length, le):
+    """Transport matrix ρA ∫ d d'^T dy of an axially moving beam element (kg/s per m/s).
 
-    ``speed`` is the axial velocity U_t (m/s) of the material. B.5 is ρA U ∫ (d d'^T - d' d^T)
-    dy, the skew-symmetric part of the Galerkin form 2 ρA U ∫ d d'^T dy: it does no work.
+    The Galerkin form of ρA U ∂w/∂y (per unit U): the material derivative of w = N^T q along
+    material moving at U is Dw/Dt = w_t + U w_y, so ρA D²w/Dt² = ρA (w_tt + 2 U w_yt + U² w_yy
+    + U̇ w_y) (the standard axially moving beam; Wickert & Mote 1990, J. Appl. Mech. 57) and its
+    Coriolis part is 2 U times this matrix, its axial-acceleration part U̇ times it.
+    Its skew part is the thesis's B.5 / (ρA U) and its symmetric part [d d^T]_0^le, the
+    boundary term B.5 drops (see :mod:`g25_dynamics.reduction`).
     """
-    return mass_per_length * speed / 30.0 * np.array([
-        [0, 6 * le, 30, -6 * le],
+    return mass_per_length / 60.0 * np.array([
+        [-30, 6 * le, 30, -6 * le],
         [-6 * le, 0, 6 * le, -le**2],
-        [-30, -6 * le, 0, 6 * le],
+        [-30, -6 * le, 30, 6 * le],
         [6 * le, le**2, -6 * le, 0]])
 
 
-def transport_stiffness(mass_per_length, speed, le):
-    """Centrifugal (transport) stiffness of an axially moving beam element (eq. 4.35, B.6).
+def transport_curvature(mass_per_length, le):
+    """Centrifugal matrix ρA ∫ d d''^T dy of an axially moving beam element (kg/m).
 
-    Implements -ρA U^2 ∫ d' d'^T dy. The printed B.6 has 2 l_e^2 in row 2, column 4, where
-    the integral (and the symmetry a quadratic form demands) gives -l_e^2, as in row 4.
+    The Galerkin form of ρA U² ∂²w/∂y² per unit U²: -ρA ∫ d' d'^T dy (the thesis's B.6, whose
+    printed row 2, column 4 reads 2 l_e^2 where the integral gives -l_e^2) plus the boundary
+    term ρA [d d'^T]_0^le that B.6 drops. Not symmetric.
     """
-    return -mass_per_length * speed**2 / (30.0 * le) * np.array([
-        [36, 3 * le, -36, 3 * le],
-        [3 * le, 4 * le**2, -3 * le, -le**2],
-        [-36, -3 * le, 36, -3 * le],
-        [3 * le, -le**2, -3 * le, 4 * le**2]])
+    return mass_per_length / (30.0 * le) * np.array([
+        [-36, -33 * le, 36, -3 * le],
+        [-3 * le, -4 * le**2, 3 * le, le**2],
+        [36, 3 * le, -36, 33 * le],
+        [-3 * le, le**2, 3 * le, -4 * le**2]])
+
+
+def moment_gradient(mass_per_length, y_start, le):
+    """∫ ρA y d'(y) dy of the element starting at ``y_start`` (m) from the base axis (kg).
+
+    The moment about the base axis of the transport load ρA ∂w/∂y: the rigid rotation's row of
+    :func:`transport_gradient` (y is the rigid rotation's deflection shape). By parts,
+    [y d]_0^le - ∫ d dy.
+    """
+    ends = np.array([-y_start, 0.0, y_start + le, 0.0])
+    return mass_per_length * ends - consistent_load(mass_per_length, le)
+
+
+def moment_curvature(mass_per_length, y_start, le):
+    """∫ ρA y d''(y) dy of the element (kg/m): the rigid rotation's row of
+    :func:`transport_curvature`; by parts, [y d' - d]_0^le."""
+    return mass_per_length * np.array([1.0, -y_start, -1.0, y_start + le])
 
 
 def consistent_load(load_per_length, le):

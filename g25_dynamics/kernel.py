@@ -40,6 +40,9 @@ DECK_GIVEN, JOINT_GIVEN = 10, 9
 OMEGA_GIVEN, ORIENTATION_GIVEN = 1, 2
 OUTPUTS = 9
 """Per sample: tip x, tip z, tip twist, stress x at 3 sections, stress z at 3 sections."""
+CORIOLIS_V, CORIOLIS_H = 3, 4
+"""Load columns of the T-boom's Coriolis load (``reduction.*_LOADS``); a drive torque is the
+next column, then the winch-acceleration columns (:class:`~g25_dynamics.transitions.PlaneSystem`)."""
 
 POSITION, VELOCITY, ACCELERATION, TARGET, RATE, MAX_ACCELERATION = range(6)
 """Rows of ``KernelState.drives`` (6, 3); columns luff, slew, telescope."""
@@ -152,14 +155,15 @@ def gravity_reading(q, gravity):
 
 
 @numba.njit(cache=True, inline='always')
-def _transition(A, B, z, loads, scratch):
-    """z <- A z + B s, the Newmark step (in place, through ``scratch``): explicit loops, as
-    the matrices are small (at most 3 x 41 rows) and a BLAS call per step costs more."""
+def _transition(A, B, z, loads, n_loads, scratch):
+    """z <- A z + B s, the Newmark step (in place, through ``scratch``) with the first
+    ``n_loads`` load columns (the rest zero): explicit loops, as the matrices are small (at
+    most 3 x 41 rows) and a BLAS call per step costs more."""
     for r in range(z.size):
         total = 0.0
         for c in range(z.size):
             total += A[r, c] * z[c]
-        for c in range(loads.size):
+        for c in range(n_loads):
             total += B[r, c] * loads[c]
         scratch[r] = total
     z[:] = scratch
@@ -266,6 +270,9 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     dt = options.dt
     torque_v, torque_h = options.luff_torque_driven, options.slew_torque_driven
     n_v_all, n_h_all = z_v.size // 3, z_h.size // 3
+    modes_v, modes_h = out_v.shape[2], out_h.shape[2]
+    winch_v = CORIOLIS_V + 1 + (1 if torque_v else 0)
+    winch_h = CORIOLIS_H + 1 + (1 if torque_h else 0)
     last_index = up_v.shape[0]
     speed_top = (slot_v.shape[1] - 1) // 2
     wind_top = slot_h.shape[2] - 1
@@ -344,11 +351,29 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 loads_h[loads_h.size - n_h:] = node_wind[index] @ (
                     options.drag_factor * (relative * np.abs(relative) - normal * abs(normal)))
             if torque_v:
-                loads_v[3] = efforts[0]
+                loads_v[CORIOLIS_V + 1] = efforts[0]
             if torque_h:
-                loads_h[4] = efforts[1]
-            _transition(A_v[slot_vertical], B_v[slot_vertical], z_v, loads_v, scratch_v)
-            _transition(A_h[slot_horizontal], B_h[slot_horizontal], z_h, loads_h, scratch_h)
+                loads_h[CORIOLIS_H + 1] = efforts[1]
+            # The T-boom running out at U along a boom turning at Ω: Coriolis 2 Ω x U (a
+            # torque-driven rotation at its rate of the step before), and the winch's
+            # acceleration U̇ on the modal state of the step before.
+            speed, speed_rate = drives[VELOCITY, 2], drives[ACCELERATION, 2]
+            loads_v[CORIOLIS_V] = -2.0 * speed * (
+                _dot3(deck[ANGULAR_VELOCITY], axes[0]) + drives[VELOCITY, 0])
+            loads_h[CORIOLIS_H] = 2.0 * speed * (
+                _dot3(deck[ANGULAR_VELOCITY], axes[2]) + drives[VELOCITY, 1]
+                * (1.0 if torque_h else math.cos(drives[POSITION, 0])))
+            offset_v, offset_h = 1 if torque_v else 0, 1 if torque_h else 0
+            for c in range(modes_v):
+                loads_v[winch_v + c] = speed_rate * z_v[offset_v + c]
+            for c in range(modes_h):
+                loads_h[winch_h + c] = speed_rate * z_h[offset_h + c]
+            accelerating = speed_rate != 0.0
+            _transition(A_v[slot_vertical], B_v[slot_vertical], z_v, loads_v,
+                        loads_v.size if accelerating else winch_v, scratch_v)
+            _transition(A_h[slot_horizontal], B_h[slot_horizontal], z_h, loads_h,
+                        loads_h.size if accelerating or options.quadratic_drag else winch_h,
+                        scratch_h)
             if torque_v:
                 drives[POSITION, 0] = drives[TARGET, 0] = z_v[0]
                 drives[VELOCITY, 0], drives[ACCELERATION, 0] = z_v[n_v_all], z_v[2 * n_v_all]

@@ -18,8 +18,8 @@ import scipy.linalg
 
 from g25_dynamics import beam, elements
 
-VERTICAL_LOADS = ('translation', 'rotation', 'tip_force')
-HORIZONTAL_LOADS = ('translation', 'rotation', 'wind', 'tip_force')
+VERTICAL_LOADS = ('translation', 'rotation', 'tip_force', 'coriolis')
+HORIZONTAL_LOADS = ('translation', 'rotation', 'wind', 'tip_force', 'coriolis')
 VERTICAL_OUTPUTS = ('tip', 'stress_base', 'stress_overlap_start', 'stress_overlap_end')
 HORIZONTAL_OUTPUTS = ('tip', 'tip_twist', 'stress_base', 'stress_overlap_start',
                       'stress_overlap_end')
@@ -31,8 +31,12 @@ class ReducedPlane:
 
     ``modal_loads`` (n, k) is Φᵀ f for the load shapes named by the plane's ``*_LOADS``;
     ``outputs`` (m, n) is c Φ and ``residual`` (m, k) the static correction for the
-    ``*_OUTPUTS``. ``transport_damping``/``transport_stiffness`` are the Coriolis and
-    centrifugal matrices of the moving T-boom at unit speed (eq. 4.34 to 4.36, B.5, B.6),
+    ``*_OUTPUTS``. ``transport_gradient``/``transport_curvature`` (n, n) are the modal
+    ∫ ρA_T Φ Φ'^T and ∫ ρA_T Φ Φ''^T over the moving T-boom (:func:`transport_matrices`: the
+    Coriolis term is 2 U times the first, the centrifugal U² times the second, the winch's
+    acceleration U̇ times the first); ``moment_gradient``/``moment_curvature`` (n,) their
+    rows for the rigid rotation (∫ ρA_T y Φ', ∫ ρA_T y Φ''), ``tee_moment`` ∫ ρA_T y dy (kg m)
+    over the T-boom, the rigid rotation's share of the Coriolis load;
     ``aero_damping`` the wind damping per unit ρ C_D L_eff |V| (eq. 4.24, 4.25).
     ``rotation_inertia`` is the rigid inertia ∫ ρA y² dy of the boom about the base axis;
     ``static_outputs`` (m, k) the exact static response c K⁻¹ f of each load shape;
@@ -48,8 +52,11 @@ class ReducedPlane:
     modal_loads: np.ndarray
     outputs: np.ndarray
     residual: np.ndarray
-    transport_damping: np.ndarray
-    transport_stiffness: np.ndarray
+    transport_gradient: np.ndarray
+    transport_curvature: np.ndarray
+    moment_gradient: np.ndarray
+    moment_curvature: np.ndarray
+    tee_moment: float
     aero_damping: np.ndarray
     rotation_inertia: float
     static_outputs: np.ndarray
@@ -82,7 +89,10 @@ def load_shapes(model):
     (eq. 4.22, 4.23: consistent ρA, plus ρA·e on the twist in the horizontal plane);
     rotation: that of a unit base angular acceleration, ∫ ρA y d dy (eq. 4.29, 4.31, 4.32, B.3);
     wind: a unit lateral line load (N/m) with its torque e per unit load (eq. 4.24, 4.25);
-    tip_force: a unit point force at the tip (App. C).
+    tip_force: a unit point force at the tip (App. C);
+    coriolis: that of a unit transverse acceleration of the T-boom's material alone, ∫ ρA_T d dy
+    (with ρA_T e_T on the twist): the Coriolis acceleration 2 Ω × U of the T-boom running out
+    at U along a boom turning at Ω (luff, slew, deck), which the thesis leaves out.
     """
     mesh = model.mesh
     le, y0 = mesh.element_lengths, mesh.nodes[:-1]
@@ -93,8 +103,11 @@ def load_shapes(model):
     rotation = _scatter_vector(model, [elements.rotation_coupling(m, y, l)
                                        for m, y, l in zip(rho_a, y0, le)], bend)
     tip = beam.tip_load(model, 1.0)
+    tee, tee_offset = _tee_mass(mesh)
+    coriolis = _scatter_vector(model, [elements.consistent_load(m, l)
+                                       for m, l in zip(tee, le)], bend)
     if model.plane == 'vertical':
-        return np.column_stack([translation, rotation, tip])
+        return np.column_stack([translation, rotation, tip, coriolis])
     twist = slice(4, 8)
     translation += _scatter_vector(model, [elements.consistent_load(m, l)
                                            for m, l in zip(rho_ae, le)], twist)
@@ -104,7 +117,9 @@ def load_shapes(model):
     wind = (_scatter_vector(model, [elements.consistent_load(1.0, l) for l in le], bend)
             + _scatter_vector(model, [elements.consistent_load(a, l)
                                       for a, l in zip(arm, le)], twist))
-    return np.column_stack([translation, rotation, wind, tip])
+    coriolis += _scatter_vector(model, [elements.consistent_load(m, l)
+                                        for m, l in zip(tee_offset, le)], twist)
+    return np.column_stack([translation, rotation, wind, tip, coriolis])
 
 
 def output_rows(model, chords):
@@ -139,17 +154,45 @@ def output_rows(model, chords):
     return np.array(rows)
 
 
-def _transport_matrices(model):
-    """Coriolis and centrifugal matrices at U = 1 m/s on the elements the T-boom runs through."""
-    mesh = model.mesh
-    le = mesh.element_lengths
+def _tee_mass(mesh):
+    """Per element the T-boom's own ρA_T and ρA_T e_T (kg/m, kg): zero on the main boom alone."""
+    tee_only = mesh.segment == 2
     moving = mesh.segment >= 1
-    tee = mesh.mass_per_length[mesh.segment == 2][0]
+    return (moving * mesh.mass_per_length[tee_only][0],
+            moving * mesh.mass_offset_per_length[tee_only][0])
+
+
+def transport_matrices(model):
+    """Transport matrices of the T-boom running out at U: G = ∫ ρA_T N N'^T, H = ∫ ρA_T N N''^T
+    (N, N) on the bending dofs, and their rigid-rotation rows ∫ ρA_T y N', ∫ ρA_T y N'' (N,).
+
+    The T-boom's material moves at U = dL/dt in the base frame (y from the hinge), so its
+    transverse acceleration is D²w/Dt² = w_tt + 2 U w_yt + U² w_yy + U̇ w_y. The Galerkin form
+    over the T-boom, y from L - L_T to L, gives
+
+        M q̈ + (C + 2 U G) q̇ + (K + U² H + U̇ G) q = F,
+
+    the same as Lagrange's equations with the moving limits (T = ½ ∫ ρA (Dw/Dt)²,
+    d/dt ∂T/∂q̇ with the limits' motion: Ṁ = ρA_T U [N N^T], Ġ = ρA_T U [N N'^T]).
+    The thesis (eq. 4.34 to 4.36, App. B.5, B.6) keeps only the skew part of 2 U G,
+    U (G - G^T), and -U² ∫ ρA_T N' N'^T: the form of a beam moving between fixed supports,
+    where N = 0 at both ends. At the T-boom's free tip and its root inside the main boom the
+    dropped ρA_T U [N N^T] and ρA_T U² [N N'^T] act (docs/VALIDATION.md §2.4), and U̇ G, the
+    winch's acceleration, is absent from it. Torsion is not transported (as in the thesis).
+    """
+    mesh = model.mesh
+    le, y0 = mesh.element_lengths, mesh.nodes[:-1]
+    tee, _ = _tee_mass(mesh)
     bend = slice(0, 4)
-    gyro = [elements.transport_damping(tee * m, 1.0, l) for m, l in zip(moving, le)]
-    centrifugal = [elements.transport_stiffness(tee * m, 1.0, l) for m, l in zip(moving, le)]
-    return (_assemble_block(model, gyro, bend, bend),
-            _assemble_block(model, centrifugal, bend, bend))
+    gradient = _assemble_block(model, [elements.transport_gradient(m, l)
+                                       for m, l in zip(tee, le)], bend, bend)
+    curvature = _assemble_block(model, [elements.transport_curvature(m, l)
+                                        for m, l in zip(tee, le)], bend, bend)
+    moment_gradient = _scatter_vector(model, [elements.moment_gradient(m, y, l)
+                                              for m, y, l in zip(tee, y0, le)], bend)
+    moment_curvature = _scatter_vector(model, [elements.moment_curvature(m, y, l)
+                                               for m, y, l in zip(tee, y0, le)], bend)
+    return gradient, curvature, moment_gradient, moment_curvature
 
 
 def _aero_matrix(model):
@@ -191,12 +234,17 @@ def reduce_plane(model, n_modes, chords):
     modal_loads = shapes.T @ loads
     static = scipy.linalg.solve(model.K, loads, assume_a='pos')
     residual = rows @ (static - shapes @ (modal_loads / omega[:, None] ** 2))
-    gyro, centrifugal = _transport_matrices(model)
+    gradient, curvature, moment_gradient, moment_curvature = transport_matrices(model)
+    tee, _ = _tee_mass(model.mesh)
+    nodes = model.mesh.nodes
     aero = np.zeros_like(model.K) if model.plane == 'vertical' else _aero_matrix(model)
     return ReducedPlane(model=model, omega=omega, shapes=shapes, modal_loads=modal_loads,
                         outputs=rows @ shapes, residual=residual,
-                        transport_damping=shapes.T @ gyro @ shapes,
-                        transport_stiffness=shapes.T @ centrifugal @ shapes,
+                        transport_gradient=shapes.T @ gradient @ shapes,
+                        transport_curvature=shapes.T @ curvature @ shapes,
+                        moment_gradient=shapes.T @ moment_gradient,
+                        moment_curvature=shapes.T @ moment_curvature,
+                        tee_moment=float(np.sum(tee * (nodes[1:]**2 - nodes[:-1]**2) / 2)),
                         aero_damping=shapes.T @ aero @ shapes,
                         rotation_inertia=beam.rotation_inertia(model.mesh),
                         static_outputs=rows @ static,

@@ -17,9 +17,12 @@ simulator sub-steps with a fixed Newmark-β step (thesis App. B.4) in the modal 
 * horizontal plane: lateral base excitation with its torque about the shear centre, the slew
   and deck yaw acceleration as +ρA y θ̈ (eq. 4.31, 4.32), steady wind normal to the boom with
   its aerodynamic damping (eq. 2.9, 4.24, 4.25);
-* both: Kelvin-Voigt damping (eq. 4.17) and, while telescoping at U = dL/dt, the Coriolis and
-  centrifugal terms of the moving T-boom (eq. 4.34 to 4.36); the modal basis follows L over a
-  precomputed length grid, the state projected from one grid length to the next.
+* both: Kelvin-Voigt damping (eq. 4.17) and, while telescoping at U = dL/dt, the transport
+  terms of the moving T-boom in their full Galerkin form, 2 U G q̇ + (U² H + U̇ G) q
+  (:func:`g25_dynamics.reduction.transport_matrices`; eq. 4.34 to 4.36 keep only part of it),
+  and the Coriolis load 2 Ω × U of the T-boom on a luffing, slewing or rolling boom; the modal
+  basis follows L over a precomputed length grid, the state projected from one grid length to
+  the next.
 
 With ``drive='torque'`` the luff or slew angle is a degree of freedom driven by the joint
 effort (the rotating-beam formulation of App. B.2, eq. 4.30, 4.33) instead of following the
@@ -212,7 +215,7 @@ class Simulator:
                 deck[kernel.ANGULAR_VELOCITY] = row[3:6]
             if given & kernel.ORIENTATION_GIVEN:
                 deck[kernel.GRAVITY] = kernel.gravity_reading(row[6:10], g)
-        v_loads, h_loads = self._static_loads(tip_force_n, positions, deck)
+        v_loads, h_loads = self._static_loads(tip_force_n, positions, velocities, deck)
         self.state = kernel.KernelState(
             steps=np.zeros(1, dtype=np.int64), grid_index=np.array([index]),
             awaiting_deck=np.ones(1, dtype=np.int64), deck_time_s=np.zeros(2),
@@ -291,22 +294,27 @@ class Simulator:
                                    self.bounds.joint_high[k])
         return positions, velocities
 
-    def _static_loads(self, tip_force_n, positions, deck):
+    def _static_loads(self, tip_force_n, positions, velocities, deck):
         """Dynamic load scalars of the initial state at drive ``positions`` (rad, rad, m)
-        under the ``deck`` readings (kernel layout): the deck's acceleration (its specific
-        force less its gravity reading, m/s^2) and the steady wind drag, both in the boom
-        axes as the kernel forms them, and the tip force; no angular acceleration (the drives
-        at rest or at a steady rate, the deck's rate held).
+        and ``velocities`` under the ``deck`` readings (kernel layout): the deck's
+        acceleration (its specific force less its gravity reading, m/s^2) and the steady wind
+        drag, both in the boom axes as the kernel forms them, the tip force and the T-boom's
+        Coriolis load; no angular acceleration (the drives at rest or at a steady rate, the
+        deck's rate held).
 
         Gravity is not among them: its response is added statically (dead weight).
         """
         axes = kernel.boom_axes(positions[0], positions[1])
         acceleration = deck[kernel.FORCE] - deck[kernel.GRAVITY]
         normal = float(deck[kernel.WIND_VELOCITY] @ axes[0])
-        v = [-float(acceleration @ axes[2]), 0.0, tip_force_n] + \
+        omega, speed = deck[kernel.ANGULAR_VELOCITY], velocities[2]
+        coriolis_v = -2.0 * speed * (float(omega @ axes[0]) + velocities[0])
+        coriolis_h = 2.0 * speed * (float(omega @ axes[2])
+                                    + velocities[1] * math.cos(positions[0]))
+        v = [-float(acceleration @ axes[2]), 0.0, tip_force_n, coriolis_v] + \
             ([0.0] if self.vertical.torque_driven else [])
         h = [-float(acceleration @ axes[0]), 0.0,
-             self.options.drag_factor * normal * abs(normal), 0.0] + \
+             self.options.drag_factor * normal * abs(normal), 0.0, coriolis_h] + \
             ([0.0] if self.horizontal.torque_driven else [])
         return np.array(v), np.array(h)
 

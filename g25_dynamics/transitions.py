@@ -90,9 +90,16 @@ def grid_tables(params, spacing, n_vertical, n_horizontal):
 class PlaneSystem:
     """Modal system of one plane: its matrices per configuration and the transition slots.
 
-    Kinematic drive: q̈ + (η Ω² + U G + c_a D) q̇ + (Ω² + U² H) q = Φᵀ f s. Torque drive: the
-    rigid rotation is one more coordinate, coupled to the modes through the rotation load
-    (App. B.2, eq. B.3, 4.30, 4.33); the drive torque acts on it.
+    Kinematic drive: q̈ + (η Ω² + 2 U G + c_a D) q̇ + (Ω² + U² H) q = Φᵀ f s - U̇ G q, with the
+    transport matrices G, H of :func:`g25_dynamics.reduction.transport_matrices` at the
+    telescope speed U; the winch's acceleration U̇ enters as a load on the state of the step
+    before (load columns ``-G`` times U̇ q, after the load shapes and the drive torque).
+    Torque drive: the rigid rotation is one more coordinate, coupled to the modes through the
+    rotation load (App. B.2, eq. B.3, 4.30, 4.33); the drive torque acts on it, and so do the
+    deck's angular acceleration (the drive turns the boom relative to the deck: the whole
+    rotating inertia follows the deck's), the Coriolis load of the T-boom (its moment
+    ∫ ρA_T y dy, which keeps the angular momentum as the inertia grows) and the moments of the
+    transport loads.
     """
 
     def __init__(self, planes, config, eta, base_inertia, sign, torque_driven, speed_levels,
@@ -100,9 +107,10 @@ class PlaneSystem:
         self.planes, self.config = planes, config
         self.eta, self.base_inertia, self.sign = eta, base_inertia, sign
         self.torque_driven, self.modal_forces = torque_driven, modal_forces
-        n = planes[0].omega.size + (1 if torque_driven else 0)
-        k = planes[0].modal_loads.shape[1] + (1 if torque_driven else 0) + \
-            (planes[0].omega.size if modal_forces else 0)
+        modes = planes[0].omega.size
+        n = modes + (1 if torque_driven else 0)
+        k = planes[0].modal_loads.shape[1] + (1 if torque_driven else 0) + modes + \
+            (modes if modal_forces else 0)
         self.size = n
         self.slot = np.full((len(planes), speed_levels, wind_levels), -1, dtype=np.int64)
         self.A = np.zeros((16, 3 * n, 3 * n))
@@ -113,18 +121,26 @@ class PlaneSystem:
         """Modal M, C, K and load map at grid ``index``, telescope speed, wind damping."""
         r = self.planes[index]
         n = r.omega.size
-        C = np.diag(self.eta * r.omega**2) + speed * r.transport_damping + aero * r.aero_damping
-        K = np.diag(r.omega**2) + speed**2 * r.transport_stiffness
+        gradient = r.transport_gradient
+        C = np.diag(self.eta * r.omega**2) + 2 * speed * gradient + aero * r.aero_damping
+        K = np.diag(r.omega**2) + speed**2 * r.transport_curvature
         if not self.torque_driven:
-            return np.eye(n), C, K, r.modal_loads
+            return np.eye(n), C, K, np.hstack([r.modal_loads, -gradient])
+        k = r.modal_loads.shape[1]
         M = np.eye(n + 1)
         M[0, 0] = self.base_inertia + r.rotation_inertia
         M[0, 1:] = M[1:, 0] = -self.sign * r.modal_loads[:, 1]
         C_aug, K_aug = np.zeros((n + 1, n + 1)), np.zeros((n + 1, n + 1))
         C_aug[1:, 1:], K_aug[1:, 1:] = C, K
-        load_map = np.zeros((n + 1, r.modal_loads.shape[1] + 1))
-        load_map[1:, :-1] = r.modal_loads
-        load_map[0, -1] = 1.0  # the drive torque acts on the rigid rotation
+        C_aug[0, 1:] = -self.sign * 2 * speed * r.moment_gradient
+        K_aug[0, 1:] = -self.sign * speed**2 * r.moment_curvature
+        load_map = np.zeros((n + 1, k + 1 + n))
+        load_map[1:, :k] = r.modal_loads
+        load_map[0, 1] = -self.sign * M[0, 0]  # the deck's angular acceleration
+        load_map[0, k - 1] = -self.sign * r.tee_moment  # the Coriolis load's moment
+        load_map[0, k] = 1.0  # the drive torque acts on the rigid rotation
+        load_map[1:, k + 1:] = -gradient
+        load_map[0, k + 1:] = self.sign * r.moment_gradient
         return M, C_aug, K_aug, load_map
 
     def add_transition(self, index, speed_level, wind_level, aero_per_level):
@@ -146,11 +162,13 @@ class PlaneSystem:
         self.count += 1
 
     def static_state(self, index, loads, angle):
-        """State [x, ẋ, ẍ] of static equilibrium under ``loads`` (rigid angle ``angle``)."""
+        """State [x, ẋ, ẍ] of static equilibrium under ``loads`` (the first columns of the
+        load map; rigid angle ``angle``)."""
         M, C, K, load_map = self.matrices(index, 0.0, 0.0)
         x = np.zeros(self.size)
         elastic = slice(1, None) if self.torque_driven else slice(None)
-        x[elastic] = np.linalg.solve(K[elastic, elastic], (load_map @ loads)[elastic])
+        force = load_map[:, :len(loads)] @ loads
+        x[elastic] = np.linalg.solve(K[elastic, elastic], force[elastic])
         if self.torque_driven:
             x[0] = angle
         return np.concatenate([x, np.zeros(2 * self.size)])
