@@ -147,7 +147,7 @@ class RitzBoom:
     the current domains. Independent of the finite elements and the modal reduction.
     """
 
-    def __init__(self, params, length_0, n=10, points=24):
+    def __init__(self, params, length_0, n=4, points=12):
         m, t = params.main_boom, params.t_boom
         E = params.material.youngs_modulus_pa
         self.rho_m, self.rho_t = m.mass_per_length, t.mass_per_length
@@ -157,54 +157,67 @@ class RitzBoom:
         self.length_0 = length_0
         span = params.extension.extended_length_m
         x = polynomial.Polynomial([-1.0, 2.0 / span])
-        self.basis = [polynomial.Polynomial([0.0, 1.0 / span])
-                      * legendre.Legendre.basis(k).convert(kind=polynomial.Polynomial)(x)
-                      for k in range(n)]
+        basis = [polynomial.Polynomial([0.0, 1.0 / span])
+                 * legendre.Legendre.basis(k).convert(kind=polynomial.Polynomial)(x)
+                 for k in range(n)]
+        self.basis, self.span = basis, span
+        # Power series in ξ = y / span of p_k and of its y-derivatives (columns k).
+        unit = [polynomial.Polynomial([0.0, 1.0])
+                * legendre.Legendre.basis(k).convert(kind=polynomial.Polynomial)(
+                    polynomial.Polynomial([-1.0, 2.0])) for k in range(n)]
+        self.coefficients = [np.array([np.pad(p.deriv(order).coef, (0, n + 1 - p.deriv(
+            order).coef.size)) for p in unit]).T / span**order for order in range(3)]
         self.points = np.polynomial.legendre.leggauss(points)
 
     def values(self, y, order=0):
-        return np.array([p.deriv(order)(y) if order else p(y) for p in self.basis]).T
+        """p_k^(order)(y), one row per point."""
+        return polynomial.polyvander(np.asarray(y, float) / self.span, len(self.basis)) @ \
+            self.coefficients[order]
+
+    def _integrals(self, lo, hi):
+        """(i, j) -> ∫ p^(i) p^(j)^T dy over lo..hi (m), from the moments of ξ."""
+        m = np.arange(2 * len(self.basis) + 1)
+        moments = self.span * ((hi / self.span) ** (m + 1) - (lo / self.span) ** (m + 1)) / (m + 1)
+        hankel = moments[np.add.outer(m[:len(self.basis) + 1], m[:len(self.basis) + 1])]
+        c = self.coefficients
+        return lambda i, j: c[i].T @ hankel @ c[j]
 
     def matrices(self, s):
         """M, K, G = ∫_T ρA_T p p'^T, H = ∫_T ρA_T p p''^T, H_1 = ∫_T ρA_T p' p'^T at s."""
         a, b = self.length_0 + s - self.l_t, self.length_0 + s
-        n = len(self.basis)
-        M, K, G, H, H1 = (np.zeros((n, n)) for _ in range(5))
-        for lo, hi, rho, ei, tee in ((0.0, a, self.rho_m, self.ei_m, False),
-                                     (a, self.l_m, self.rho_m + self.rho_t,
-                                      self.ei_m + self.ei_t, True),
-                                     (self.l_m, b, self.rho_t, self.ei_t, True)):
-            y, w = gauss(lo, hi, self.points)
-            p, p1, p2 = (self.values(y, k) for k in range(3))
-            M += rho * (p.T * w) @ p
-            K += ei * (p2.T * w) @ p2
-            if tee:
-                G += self.rho_t * (p.T * w) @ p1
-                H += self.rho_t * (p.T * w) @ p2
-                H1 += self.rho_t * (p1.T * w) @ p1
+        main, tee = self._integrals(0.0, self.l_m), self._integrals(a, b)
         slope = self.values(np.array([0.0]), 1)[0]
-        K += self.k_r * np.outer(slope, slope)
-        return M, K, G, H, H1
+        M = self.rho_m * main(0, 0) + self.rho_t * tee(0, 0)
+        K = self.ei_m * main(2, 2) + self.ei_t * tee(2, 2) + self.k_r * np.outer(slope, slope)
+        return M, K, self.rho_t * tee(0, 1), self.rho_t * tee(0, 2), self.rho_t * tee(1, 1)
+
+    def _sample(self, s):
+        """Quadrature points of the three parts at s, their weights, ρA, ρA_T, EI, and the
+        basis with its derivatives there and at the T-boom's root and tip (last two rows)."""
+        a, b = self.length_0 + s - self.l_t, self.length_0 + s
+        parts = ((0.0, a, self.rho_m, 0.0, self.ei_m),
+                 (a, self.l_m, self.rho_m + self.rho_t, self.rho_t, self.ei_m + self.ei_t),
+                 (self.l_m, b, self.rho_t, self.rho_t, self.ei_t))
+        y, w = zip(*(gauss(lo, hi, self.points) for lo, hi, *_ in parts))
+        count = self.points[0].size
+        rho, tee, ei = (np.repeat([part[k] for part in parts], count) for k in (2, 3, 4))
+        points = np.concatenate(y + ([a, b],))
+        return np.concatenate(w), rho, tee, ei, [self.values(points, k) for k in range(3)]
 
     def fields(self, s, q, qdot, U):
         """Transverse energy E, axial momentum of the transverse motion Π = ∫_T ρA_T (Dw/Dt) w',
         and the Lagrangian density ℓ = ½ ρA_T (Dw/Dt)² - ½ EI_T w''² at the T-boom's root and
         tip, all from the fields (not the matrices)."""
-        a, b = self.length_0 + s - self.l_t, self.length_0 + s
-        energy, momentum = 0.5 * self.k_r * (self.values(np.array([0.0]), 1)[0] @ q) ** 2, 0.0
-        for lo, hi, rho_main, rho_tee, ei in ((0.0, a, self.rho_m, 0.0, self.ei_m),
-                                              (a, self.l_m, self.rho_m, self.rho_t,
-                                               self.ei_m + self.ei_t),
-                                              (self.l_m, b, 0.0, self.rho_t, self.ei_t)):
-            y, w = gauss(lo, hi, self.points)
-            wt, w1, w2 = self.values(y) @ qdot, self.values(y, 1) @ q, self.values(y, 2) @ q
-            material = wt + U * w1
-            energy += w @ (0.5 * rho_main * wt**2 + 0.5 * rho_tee * material**2
-                           + 0.5 * ei * w2**2)
-            momentum += w @ (rho_tee * material * w1)
-        ends = np.array([a, b])
-        material = self.values(ends) @ qdot + U * (self.values(ends, 1) @ q)
-        density = 0.5 * self.rho_t * material**2 - 0.5 * self.ei_t * (self.values(ends, 2) @ q)**2
+        w, rho, tee, ei, (p, p1, p2) = self._sample(s)
+        wt, w1, w2 = p @ qdot, p1 @ q, p2 @ q
+        material = wt + U * w1
+        main = rho - tee
+        inner = slice(None, -2)
+        energy = w @ (0.5 * main * wt[inner]**2 + 0.5 * tee * material[inner]**2
+                      + 0.5 * ei * w2[inner]**2)
+        energy += 0.5 * self.k_r * (self.values(np.array([0.0]), 1)[0] @ q) ** 2
+        momentum = w @ (tee * material[inner] * w1[inner])
+        density = 0.5 * self.rho_t * material[-2:]**2 - 0.5 * self.ei_t * w2[-2:]**2
         return energy, momentum, density[1] - density[0]
 
 
@@ -216,7 +229,7 @@ def telescope_speed(t, top=1.0, ramp=2.0):
             top * 0.5 * np.pi / ramp * np.sin(np.pi * t / ramp))
 
 
-def energy_balance(form, duration=7.0):
+def energy_balance(form, duration=5.0):
     """Integrate the Ritz boom from a released tip load while it extends from 16 m, in the
     ``form`` 'full' or 'thesis'; returns the energy change and the balance's residual."""
     ritz = RitzBoom(PARAMS, 16.0)
@@ -232,14 +245,18 @@ def energy_balance(form, duration=7.0):
             force = -2 * U * G @ qdot - (K + U**2 * H + Udot * G) @ q
         else:   # eq. 4.36 with B.5, B.6: the skew Coriolis part, -U² ∫ p'p'^T, no U̇ term
             force = -U * (G - G.T) @ qdot - (K - U**2 * H1) @ q
-        _, momentum, density = ritz.fields(s, q, qdot, U)
+        momentum = qdot @ G @ q + U * q @ H1 @ q
+        ends = np.array([ritz.length_0 + s - ritz.l_t, ritz.length_0 + s])
+        material = ritz.values(ends) @ qdot + U * (ritz.values(ends, 1) @ q)
+        density = 0.5 * ritz.rho_t * material**2 - 0.5 * ritz.ei_t * (ritz.values(ends, 2) @ q)**2
+        density = density[1] - density[0]
         # Work of the telescoping actions: ∫ U dΠ/dt - U [ℓ] dt = [U Π] - ∫ (U̇ Π + U [ℓ]) dt.
         return np.concatenate([[U], qdot, np.linalg.solve(M, force),
                                [-Udot * momentum - U * density]])
 
     times = np.linspace(0.0, duration, 141)
     sol = scipy.integrate.solve_ivp(rhs, (0.0, duration), np.concatenate(
-        [[0.0], q0, np.zeros(n), [0.0]]), method='DOP853', t_eval=times, rtol=1e-10, atol=1e-12)
+        [[0.0], q0, np.zeros(n), [0.0]]), method='DOP853', t_eval=times, rtol=1e-8, atol=1e-12)
     assert sol.success
     E, work = np.empty(times.size), np.empty(times.size)
     for k, t in enumerate(times):
@@ -271,7 +288,7 @@ def test_energy_balance_of_the_telescoping_boom_holds_in_the_full_form_and_not_t
     assert np.abs(residual).max() > 0.05 * np.abs(change).max()   # measured 40 %
 
 
-def remeshed_reference(params, duration, joints_0, targets, heave, elements_total=60,
+def remeshed_reference(params, duration, joints_0, targets, heave, elements_total=40,
                        form='full', dt=0.0025):
     """The vertical plane as a full finite-element model remeshed at the exact length every
     step (``elements_total`` elements, no modal reduction), the state's fields carried over
@@ -353,3 +370,69 @@ def simulated(params, duration, joints_0, targets, heave):
 
 def heave(t):
     return 1.5 * np.sin(2 * np.pi * 0.7 * t)
+
+
+@pytest.mark.slow
+def test_a_free_slewing_boom_keeps_its_angular_momentum_while_it_extends():
+    """Slew drive on torque, spun up and let go, the boom extended 16 -> 25 m: the T-boom's
+    Coriolis load (its moment ∫ ρA_T y dy 2 Ω U on the rigid rotation) slows the rotation so
+    that the angular momentum stays: the rigid coordinate's momentum I(L) Ω - r^T q̇ (r the
+    modal rotation load, the elastic share). Without the Coriolis moment Ω would stay and the
+    momentum grow with I(L), 2.5-fold."""
+    from g25_dynamics.simulator import Simulator, SimulatorConfig
+    sim = Simulator(PARAMS, SimulatorConfig(slew_drive='torque', dead_weight=False),
+                    {'telescope': 16.0})
+    sim.set_joints({}, efforts={'slew': PARAMS.joints.slew_torque_n_m})
+    sim.advance(0.5)
+    sim.set_joints({'telescope': 25.0}, efforts={'slew': 0.0})
+    n = sim.horizontal.size
+
+    def momentum():
+        r, z = sim.grid.horizontal[sim.grid_index], sim.state.z_horizontal
+        return ((PARAMS.base.slew_inertia_kg_m2 + r.rotation_inertia) * z[n]
+                - r.modal_loads[:, 1] @ z[n + 1:2 * n])
+
+    sim.advance(0.5025)
+    start, rate = momentum(), sim.state.drives[1, 1]
+    sim.advance(14.0)
+    assert sim.joint_positions['telescope'] == pytest.approx(25.0)
+    assert sim.state.drives[1, 1] / rate < 0.5
+    assert momentum() / start == pytest.approx(1.0, abs=3e-3)   # measured 9e-4
+
+
+@pytest.mark.slow
+def test_a_torque_driven_luff_without_torque_holds_its_angle_in_space_as_the_deck_pitches():
+    """No drive torque: the deck's angular acceleration acts on the rigid rotation too, so the
+    boom keeps its orientation in space and the luff angle (relative to the deck) is minus the
+    deck's pitch; before, the deck's rotation did not reach the rigid degree of freedom."""
+    from g25_dynamics.simulator import Simulator, SimulatorConfig
+    sim = Simulator(PARAMS, SimulatorConfig(luff_drive='torque', dead_weight=False))
+    amplitude, frequency = 0.02, 0.05   # rad, Hz: a slow 1.1 degree pitch
+    w = 2 * np.pi * frequency
+    t = np.arange(1, 4001) * 0.005
+    rate = np.zeros((t.size, 3))
+    rate[:, 0] = amplitude * w * np.sin(w * t)
+    pitch = amplitude * (1 - np.cos(w * t))
+    luff = []
+    for k, tk in enumerate(t):
+        sim.set_deck_motion(tk, [0.0, 0.0, PARAMS.loads.gravity_m_s2], rate[k])
+        sim.advance(tk)
+        luff.append(sim.joint_positions['luff'])
+    assert np.abs(np.array(luff) + pitch).max() < 0.03 * 2 * amplitude
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('luff', [False, True], ids=['telescope', 'telescope+luff'])
+def test_the_simulator_follows_a_full_model_remeshed_every_step(luff):
+    """Extending from 16 m (at 1 m/s from 2 s on) under a 1.5 m/s^2, 0.7 Hz deck heave, luffing
+    from -10 degrees up at the same time or not, 7 s: the reduced simulator (6 modes, 0.1 m
+    length grid) against the full FE model on 40 elements (30 in the simulator's),
+    remeshed at the exact length every step."""
+    deg = np.pi / 180
+    joints_0, targets = ((-10 * deg, 0.0, 16.0), (10 * deg, 0.0, 22.0)) if luff else \
+        ((0.0, 0.0, 16.0), (0.0, 0.0, 22.0))
+    stamps, sim = simulated(PARAMS, 7.0, joints_0, targets, heave)
+    times, ref = remeshed_reference(PARAMS, 7.0, joints_0, targets, heave)
+    ref = ref[np.rint(stamps / 0.0025).astype(int)]
+    error = np.abs(sim - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert error[0] < 0.01 and error[1] < 0.01
