@@ -282,10 +282,10 @@ def test_energy_balance_of_the_telescoping_boom_holds_in_the_full_form_and_not_t
     The balance is computed from the fields; the equations of motion are the ones under test."""
     change, residual, start = energy_balance('full')
     scale = np.abs(change).max()
-    assert scale > 0.05 * start     # the telescoping does measurable work (measured 28 %)
-    assert np.abs(residual).max() < 1e-6 * scale   # measured 2e-9
+    assert scale > 0.05 * start     # the telescoping does measurable work (measured 23 %)
+    assert np.abs(residual).max() < 1e-6 * scale   # measured 6.9e-9
     change, residual, _ = energy_balance('thesis')
-    assert np.abs(residual).max() > 0.05 * np.abs(change).max()   # measured 40 %
+    assert np.abs(residual).max() > 0.05 * np.abs(change).max()   # measured 219 %
 
 
 def remeshed_reference(params, duration, joints_0, targets, heave, elements_total=40,
