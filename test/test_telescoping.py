@@ -378,7 +378,7 @@ def test_a_free_slewing_boom_keeps_its_angular_momentum_while_it_extends():
     Coriolis load (its moment ∫ ρA_T y dy 2 Ω U on the rigid rotation) slows the rotation so
     that the angular momentum stays: the rigid coordinate's momentum I(L) Ω - r^T q̇ (r the
     modal rotation load, the elastic share). Without the Coriolis moment Ω would stay and the
-    momentum grow with I(L), 2.5-fold."""
+    momentum grow with I(L), 2.2-fold."""
     from g25_dynamics.simulator import Simulator, SimulatorConfig
     sim = Simulator(PARAMS, SimulatorConfig(slew_drive='torque', dead_weight=False),
                     {'telescope': 16.0})
