@@ -8,7 +8,10 @@ derivative D²w/Dt² = w_tt + 2 U w_yt + U² w_yy + U̇ w_y. Checks:
   feels no end forces, where the thesis's B.5/B.6 put ±ρA_T U² w' at the T-boom's ends;
 * a Ritz model of the stepped boom with the limits moving (global polynomials, matrices
   integrated over the current domains) keeps the energy balance of the telescoping beam with
-  the full form and breaks it with the thesis's.
+  the full form and breaks it with the thesis's;
+* the real-time simulator follows a full FE model remeshed at the exact length every step;
+* on torque drives, a free slewing boom keeps its angular momentum while it extends (the
+  Coriolis moment) and a free luffing boom keeps its orientation in space as the deck pitches.
 """
 from pathlib import Path
 
