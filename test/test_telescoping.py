@@ -297,8 +297,9 @@ def remeshed_reference(params, duration, joints_0, targets, heave, elements_tota
     step (``elements_total`` elements, no modal reduction), the state's fields carried over
     by Hermite interpolation, stepped by Newmark-β with its matrices rebuilt every step.
 
-    Kinematic drives as the simulator's (:func:`g25_dynamics.joints.drive_step`), deck heave
-    ``heave(t)`` (m/s^2), no gravity. Returns times and (tip w, base stress) per step.
+    Kinematic drives as the simulator's (:func:`g25_dynamics.joints.drive_step`, the luff's
+    limit net of the dead-weight moment), deck heave ``heave(t)`` (m/s^2), no gravity on the
+    structure. Returns times and (tip w, base stress) per step.
     """
     from g25_dynamics import kernel
     from g25_dynamics.joints import drive_step
@@ -312,13 +313,16 @@ def remeshed_reference(params, duration, joints_0, targets, heave, elements_tota
         mesh = beam.stepped_mesh(params, length, elements_total)
         return beam.vertical_model(mesh, b.rotational_stiffness_n_m_rad)
 
-    def acceleration_limits(length):
-        inertia = beam.rotation_inertia(beam.stepped_mesh(params, length))
-        return [j.luff_torque_n_m / (b.luff_inertia_kg_m2 + inertia), 0.0,
+    def acceleration_limits(length, luff):
+        # The drive's torque beyond the dead-weight moment it carries, as the simulator's.
+        mesh = beam.stepped_mesh(params, length)
+        weight = beam.dead_weight_moment(mesh, params.loads.gravity_m_s2 * np.cos(luff))
+        return [kernel.drive_acceleration(j.luff_torque_n_m, weight, b.luff_inertia_kg_m2
+                                          + beam.rotation_inertia(mesh)), 0.0,
                 j.telescope_acceleration_m_s2]
 
     position, velocity = np.array(joints_0, float), np.zeros(3)
-    limit = acceleration_limits(position[2])
+    limit = acceleration_limits(position[2], position[0])
     model = model_at(position[2])
     shapes = reduction.load_shapes(model)
     x = np.linalg.solve(model.K, shapes[:, 0] * -heave(0.0) * np.cos(position[0]))
@@ -336,7 +340,7 @@ def remeshed_reference(params, duration, joints_0, targets, heave, elements_tota
         new = model_at(position[2])
         T = reduction.field_transfer(model, new)
         x, v, a, model = T @ x, T @ v, T @ a, new
-        limit = acceleration_limits(position[2])
+        limit = acceleration_limits(position[2], position[0])
         G, H, _, _ = reduction.transport_matrices(model)
         U, Udot = velocity[2], acceleration[2]
         if form == 'full':
@@ -408,8 +412,12 @@ def test_a_torque_driven_luff_without_torque_holds_its_angle_in_space_as_the_dec
     """No drive torque: the deck's angular acceleration acts on the rigid rotation too, so the
     boom keeps its orientation in space and the luff angle (relative to the deck) is minus the
     deck's pitch; before, the deck's rotation did not reach the rigid degree of freedom."""
+    from dataclasses import replace
     from g25_dynamics.simulator import Simulator, SimulatorConfig
-    sim = Simulator(PARAMS, SimulatorConfig(luff_drive='torque', dead_weight=False))
+    # Without gravity: no weight moment on the drive (a pitching deck whose gravity reading
+    # did not turn with it would tilt the weight against the boom).
+    weightless = replace(PARAMS, loads=replace(PARAMS.loads, gravity_m_s2=0.0))
+    sim = Simulator(weightless, SimulatorConfig(luff_drive='torque', dead_weight=False))
     amplitude, frequency = 0.02, 0.05   # rad, Hz: a slow 1.1 degree pitch
     w = 2 * np.pi * frequency
     t = np.arange(1, 4001) * 0.005
@@ -418,7 +426,7 @@ def test_a_torque_driven_luff_without_torque_holds_its_angle_in_space_as_the_dec
     pitch = amplitude * (1 - np.cos(w * t))
     luff = []
     for k, tk in enumerate(t):
-        sim.set_deck_motion(tk, [0.0, 0.0, PARAMS.loads.gravity_m_s2], rate[k])
+        sim.set_deck_motion(tk, [0.0, 0.0, 0.0], rate[k])
         sim.advance(tk)
         luff.append(sim.joint_positions['luff'])
     assert np.abs(np.array(luff) + pitch).max() < 0.03 * 2 * amplitude
