@@ -1,6 +1,6 @@
-"""No single base-stress sample harms the fatigue node, over real DDS, each hazard its own test:
-one of ±1e300 Pa (before: damage = inf, remaining life NaN, then the checkpoint writer crashed
-the process), one stamped in 2038 (before: accepted and checkpointed, so every later sample was refused, also after a
+"""No single base-stress sample harms the fatigue node, over real DDS: one of ±1e300 Pa (before:
+damage = inf, remaining life NaN, then the checkpoint writer crashed the process), one stamped
+in 2038 (before: accepted and checkpointed, so every later sample was refused, also after a
 restart), and after a restart one stamped before the last sample of the resumed state
 (before: an exception out of the callback). The damage equals that of the valid samples."""
 import json
@@ -37,17 +37,7 @@ def describe(harness, timeout=10.0):
     return json.loads(future.result().message)
 
 
-# hazard: (the bad sample after the valid stamp t, the reason it is refused)
-HAZARDS = {
-    'sigma_x of 1e300 Pa': (lambda t: stress_msg(t + 1_000_000, 1e300, 0.0), 'out_of_range'),
-    'sigma_z of -1e300 Pa': (lambda t: stress_msg(t + 1_000_000, 0.0, -1e300), 'out_of_range'),
-    'stamped 2038': (lambda t: stress_msg(FAR_FUTURE_NS, 1e6, 1e6), 'stamp_future'),
-}
-
-
-@pytest.mark.parametrize('hazard', HAZARDS)
-def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path, hazard):
-    bad, reason = HAZARDS[hazard]
+def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path):
     harness = Harness('fatigue_hazard_harness')
     publisher = harness.node.create_publisher(
         Vector3Stamped, contract.BASE_STRESS.name,
@@ -69,17 +59,19 @@ def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path, 
                 publisher.publish(msg)
                 time.sleep(0.002)
         first = [stress_msg(s, x, 0.5 * x) for s, x in zip(t[:300], sigma[:300])]
-        send(first + [bad(t[299])]
-             + [stress_msg(s, x, 0.5 * x) for s, x in zip(t[300:450], sigma[300:450])])
+        bad = [stress_msg(t[299] + 1_000_000, 1e300, 0.0),
+               stress_msg(t[299] + 2_000_000, 0.0, -1e300),
+               stress_msg(FAR_FUTURE_NS, 1e6, 1e6)]
+        send(first + bad + [stress_msg(s, x, 0.5 * x) for s, x in zip(t[300:450], sigma[300:450])])
         wait_until(lambda: describe(harness)['samples'] == 450, 20.0, '450 samples counted')
         rejected = f'{contract.BASE_STRESS.name} rejected'
 
         def counters():
             return harness.values('/fatigue_node')
-        wait_until(lambda: counters().get(f'{contract.BASE_STRESS.name} received') == '451',
+        wait_until(lambda: counters().get(f'{contract.BASE_STRESS.name} received') == '453',
                    10.0, 'the counters')
-        assert counters()[f'{rejected} {reason}'] == '1'
-        assert counters()[rejected] == '1'
+        assert counters()[f'{rejected} out_of_range'] == '2'
+        assert counters()[f'{rejected} stamp_future'] == '1'
         assert stop(node) == 0
         # Restart: a sample from before the resumed state's last one is refused, the rest go on.
         node = start_monitor(ros_env, parameters, module='g25_monitor.nodes.fatigue_node',

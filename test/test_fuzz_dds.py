@@ -7,6 +7,7 @@ counted under the reason the contract gives it, and the outputs and the damage a
 the valid inputs alone, offline (one bad stamp does not make the stream refuse what follows).
 """
 import math
+import os
 
 import numpy as np
 import pytest
@@ -24,7 +25,9 @@ from g25_io.params_file import load_params
 from ros_streams import Harness, header, imu_msg, joint_msg, offline_run, start_monitor, stop, \
     trial_inputs, wait_until, wind_msg
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.skipif(
+    not os.environ.get('G25_FUZZ'), reason='G25_FUZZ=1 runs it: it passed 2 of 3 full-suite '
+    'runs on a 2-core machine (the third failed under DDS timing), not yet a stable CI test')]
 
 DECK, JOINTS, WIND = contract.DECK_IMU.name, contract.JOINT_COMMANDS.name, contract.WIND.name
 FAR_FUTURE_NS = 2147483647 * 10**9  # sec = INT32_MAX, 2038
