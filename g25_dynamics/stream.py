@@ -26,7 +26,10 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    never felt. The first record waits for the first two joint commands and for the
    commands to be current, the newest within ``reorder_window_s`` of the newest deck sample
    (at most ``max_gap_s`` of stamp time; then it starts with what came, at the initial pose
-   if nothing did), and starts at the first one's pose. Time inside a record is integer
+   if nothing did), and starts at the first deck sample stamped at or after the first
+   command, at its pose: no pose is known before it, so earlier deck samples are passed over
+   (counted in ``unposed``; the fatigue state counts their time as not covered). Time
+   inside a record is integer
    nanoseconds from its first sample, so the outputs depend on stamps only through their
    differences.
 """
@@ -87,6 +90,8 @@ class GangwayStream:
         self.origin_ns = None
         """Stamp of the current record's first deck sample (int ns); None before it."""
         self.records = 0
+        self.unposed = 0
+        """Deck samples passed over before the first joint command (no pose known yet)."""
         self._commands = (np.full((2, 3), _NONE), np.zeros((2, 3)))
         """Per joint the last two commands applied that name it: stamps (int ns, oldest
         first; _NONE where none) and positions (rad, m)."""
@@ -207,7 +212,20 @@ class GangwayStream:
         if flush:
             due[:] = 0
         applied = due < max(n, 1)
-        self._waiting = (deck_ns[~applied], deck_rows[~applied], deck_start[~applied])
+        unposed = np.zeros_like(applied)
+        held_joints = np.concatenate([self._held[1][self._held[2] == kernel.JOINTS],
+                                      stamps_ns[others][kinds[others] == kernel.JOINTS]])
+        if not self.started and applied.any() and held_joints.size:
+            # No pose is known before the first joint command: the deck samples stamped
+            # before it are passed over (counted, and not covered), and the first record
+            # starts at the first one at or after it, at its pose and in its motion.
+            unposed = applied & (deck_ns < held_joints.min())
+            applied &= ~unposed
+            if applied.any():
+                deck_start[np.flatnonzero(applied)[0]] = True
+            self.unposed += int(np.count_nonzero(unposed))
+        self._waiting = (deck_ns[~applied & ~unposed], deck_rows[~applied & ~unposed],
+                         deck_start[~applied & ~unposed])
         if n:
             self.newest_ns = max(self.newest_ns, int(newest[-1]))
         run_ns, run_due = deck_ns[applied], due[applied]
