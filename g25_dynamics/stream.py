@@ -29,9 +29,8 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    if nothing did), and starts at the first deck sample stamped at or after the first
    command, at its pose: no pose is known before it, so earlier deck samples are passed over
    (counted in ``unposed``; the fatigue state counts their time as not covered). Time
-   inside a record is integer
-   nanoseconds from its first sample, so the outputs depend on stamps only through their
-   differences.
+   inside a record is integer nanoseconds from its first sample, so the outputs depend on
+   stamps only through their differences.
 """
 from collections import namedtuple
 
@@ -254,8 +253,8 @@ class GangwayStream:
         # then the deck sample itself.
         order = np.lexsort((arrival, kind == kernel.WIND, stamp, kind == kernel.DECK, group))
         if run_ns.size and not self.started and (held_kinds == kernel.JOINTS).any():
-            # The first record starts at the first joint command's pose, even one stamped
-            # after its first deck sample (then applied again at its stamp).
+            # The first record starts at the first joint command's pose and in the motion
+            # of the first two (the second may be stamped after its first deck sample).
             joints = np.flatnonzero(held_kinds == kernel.JOINTS)
             joints = joints[np.argsort(seq[joints], kind='stable')]
             self.simulator.run_rows(np.zeros(1), np.array([kernel.JOINTS]),

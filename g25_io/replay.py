@@ -116,7 +116,7 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     """
     data, parts = bags.read_bags(paths)
     stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
-    stamps, outputs, applied_rows = [], [], []
+    stamps, outputs, deck_ns, deck_rows = [], [], [], []
     total = sum(sum(p.messages.values()) for p in parts)
     with tqdm(total=total, unit='msg', desc='replay', disable=not progress,
               leave=False) as bar:
@@ -130,7 +130,8 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
                 codes.append(result.codes)
                 columns.append(result.columns)
                 deck = (kinds[lo:hi] == kernel.DECK) & (result.codes == 0)
-                applied_rows.append(rows[lo:hi][deck])
+                deck_ns.append(stamp_ns[lo:hi][deck])
+                deck_rows.append(rows[lo:hi][deck])
                 stamps.append(result.stamp_ns)
                 outputs.append(result.outputs)
                 bar.update(hi - lo)
@@ -145,7 +146,14 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
     outputs = np.concatenate(outputs)
-    data.warnings += envelope_warnings(stamps, np.concatenate(applied_rows), outputs, params)
+    if stream.unposed:
+        data.warnings.append(f'topic deck/imu: {stream.unposed} samples stamped before the '
+                             'first joint command not applied (no pose known), their time '
+                             'not covered')
+    # Accepted deck stamps increase, and the applied ones are among them.
+    applied = np.searchsorted(np.concatenate(deck_ns), stamps)
+    data.warnings += envelope_warnings(stamps, np.concatenate(deck_rows)[applied], outputs,
+                                       params)
     series = Response.of(stamp_seconds(stamps), outputs)
     acc = MinerAccumulator(curve, hysteresis_pa, max_gap_s)
     damage_t, damage, life = count_damage(acc, stamps, series)

@@ -210,7 +210,9 @@ def test_several_bags_continue_one_accumulator_in_time_order(trial, tmp_path, ca
     assert split['duration_s'] == whole['duration_s']
     assert split['damage'] == pytest.approx(whole['damage'], rel=1e-9, abs=0)
     assert split['max_abs_base_stress_pa'] == whole['max_abs_base_stress_pa']
-    apart = replayed(capsys, first)['damage'] + replayed(capsys, second)['damage']
+    # The second bag alone starts with a deck sample before its first joint command.
+    apart = replayed(capsys, first)['damage'] + replayed(
+        capsys, second, expect='1 samples stamped before the first joint command')['damage']
     assert not math.isclose(apart, whole['damage'], rel_tol=1e-6)
     # Bags that overlap (a recorder restarted): the repeated samples are refused, named.
     overlap = write_messages(tmp_path / 'overlap', [m for m in messages

@@ -132,8 +132,9 @@ def test_the_reorder_window_puts_late_inputs_in_stamp_order(messages):
 
 def test_the_first_record_starts_at_the_first_commanded_pose():
     """Deck samples before any joint command wait for two (the pose, and its motion); the
-    record then starts at the first one's pose, though stamped after them (a monitor
-    restarted mid-operation), not at the initial pose; with one command it starts at that
+    record then starts at the first one's pose (a monitor restarted mid-operation), not at
+    the initial pose, at the first deck sample stamped at or after it: the earlier ones are
+    passed over, counted (no pose is known for them); with one command it starts at that
     pose after max_gap_s, without any at the initial pose."""
     deck = inputs.deck_row([0.0, 0.0, 9.81])
     command = inputs.joint_command_row({'telescope': 24.0})
@@ -144,12 +145,14 @@ def test_the_first_record_starts_at_the_first_commanded_pose():
     assert not one.stamp_ns.size and not stream.started
     late = stream.push([kernel.JOINTS, kernel.DECK], [102_000_000, 105_000_000],
                        [command, deck])
-    assert late.stamp_ns.size == 12 and stream.records == 1
+    np.testing.assert_array_equal(late.stamp_ns, [55_000_000, 105_000_000])
+    assert stream.records == 1 and stream.unposed == 10 and stream.origin_ns == 55_000_000
     at_rest = GangwayStream(PARAMS, CONFIG, POSE)  # the commands before the first sample
     reference = at_rest.push([kernel.JOINTS] * 2 + [kernel.DECK] * 12,
                              np.concatenate([[0, 1], np.arange(0, 12) * 5_000_000]),
                              [command] * 2 + [deck] * 12)
-    np.testing.assert_array_equal(late.outputs, reference.outputs)
+    assert at_rest.unposed == 0
+    np.testing.assert_array_equal(late.outputs, reference.outputs[[0, 10]])
     single = GangwayStream(PARAMS, CONFIG, POSE)
     wait = single.push([kernel.JOINTS] + [kernel.DECK] * 999,
                        np.concatenate([[0], np.arange(1, 1000) * 5_000_000]),

@@ -479,6 +479,8 @@ class SimulatorNode(Node):
                            f'{self.first_output_s:.3f}'))
         values.append(('deck/imu inferred dropped', str(self.deck_gaps.dropped)))
         values.append(('deck/imu waiting (reorder window)', str(self.stream.waiting)))
+        values.append(('deck/imu before the first joint command (not applied)',
+                       str(self.stream.unposed)))
         values += [(f'{topic} late', str(n)) for topic, n in self.late.items()]
         values += [(f'outside envelope {check}', str(n)) for check, n in
                    zip(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS, self.outside)]
