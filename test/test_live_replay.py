@@ -1,6 +1,5 @@
 """Live replay (issue 6 item 4): a generated bag played over DDS to the monitor on sim time,
 as ``ros2 bag play BAG --clock`` does, gives the damage of the offline ``g25 replay``."""
-import itertools
 import json
 import math
 from pathlib import Path
@@ -57,15 +56,23 @@ def test_bag_played_with_clock_to_the_monitor_gives_the_offline_damage(ros_env, 
         # wind at once; deck samples (best effort) paced so that none is dropped.
         # The monitor's 0.2 s reorder window holds 40 deck samples back: 8 more may be in
         # flight (more could overrun the best-effort queue while the executor is busy).
-        harness.stream(events, itertools.repeat(True), window=48, clock=True, drain=False)
+        # No pose is known before the first joint command: the deck samples stamped before
+        # it give no output (stream rule 3).
+        commanded = min(stamp for topic, stamp, _ in events
+                        if topic == contract.JOINT_COMMANDS.name)
+        harness.stream(events, (stamp >= commanded for topic, stamp, _ in events
+                                if topic == contract.DECK_IMU.name),
+                       window=48, clock=True, drain=False)
         params = load_params()
         record, offline = replay.timed_replay(
             [bag], params, SimulatorConfig(), parse_sn_curve('B1'),
             {'luff': 0.0, 'slew': 0.0, 'telescope': params.extension.extended_length_m},
             progress=False)
-        # Every deck sample gave its output, equal to the offline one.
+        # Every deck sample from the first joint command on gave its output, equal to the
+        # offline one.
         stress = [m for _, m in harness.received[contract.BASE_STRESS.name]]
-        assert len(stress) == offline['messages']['deck/imu']
+        assert record.stamp_ns[0] >= commanded and len(stress) == record.stamp_ns.size
+        assert record.stamp_ns.size < offline['messages']['deck/imu']
         np.testing.assert_array_equal(
             [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in stress],
             record.stamp_ns)
