@@ -14,7 +14,12 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    sample stamped at or after it that is applied after its arrival (at equal stamps: joint
    commands, then wind, then in arrival order). So inputs that arrive late by less than the
    window still apply in stamp order; one that arrives after the deck has passed its stamp is
-   applied before the next deck sample and counted ``late``.
+   applied before the next deck sample and counted ``late``, and the window then grows to
+   ``reorder_window_s`` plus its lag behind the newest stamp, up to ``max_reorder_window_s``,
+   so that inputs lagging as that one did
+   apply in stamp order from then on (a node that falls behind takes a topic's oldest queued
+   sample: each topic then lags by its queue's depth, seconds for a 20 Hz topic against
+   half a second for the deck).
 3. *Records*: a deck sample more than ``max_gap_s`` after the previous accepted one starts a
    new record, as does the first: the dynamics restart from the static equilibrium at the
    pose commanded so far (the joints at their targets, the wind and efforts in force, the
@@ -66,15 +71,22 @@ class GangwayStream:
         An input stamped this much after the clock given with it is refused (s).
     reorder_window_s : float
         A deck sample waits for an input stamped this much later before it is applied (s).
+    max_reorder_window_s : float, optional
+        After a push that applied an input late, the window grows to ``reorder_window_s``
+        plus its lag behind the newest stamp at its arrival, up to this (s); default ``reorder_window_s`` (a fixed window). A batch grows it once, after
+        it: pushed one at a time (the node), the window follows each late arrival.
     """
 
     def __init__(self, params, config, initial_joints, constant_wind=(0.0, 0.0, 0.0),
-                 max_gap_s=5.0, max_future_s=5.0, reorder_window_s=0.0):
+                 max_gap_s=5.0, max_future_s=5.0, reorder_window_s=0.0,
+                 max_reorder_window_s=None):
         self.params, self.config = params, config
         self.bounds = inputs.input_bounds(params)
         self.max_gap_ns = int(round(max_gap_s * 1e9))
         self.max_future_ns = int(round(max_future_s * 1e9))
-        self.window_ns = int(round(reorder_window_s * 1e9))
+        self.window_ns = self.base_window_ns = int(round(reorder_window_s * 1e9))
+        self.max_window_ns = max(self.window_ns, int(round(
+            (reorder_window_s if max_reorder_window_s is None else max_reorder_window_s) * 1e9)))
         self.newest_ns = _NONE
         """The latest stamp accepted of any input (int ns)."""
         self.applied_ns = _NONE
@@ -242,6 +254,10 @@ class GangwayStream:
         passed = np.concatenate([[self.applied_ns], run_ns])[before]
         late = np.zeros(n, bool)
         late[others] = stamps_ns[others] <= passed
+        if late.any():  # to the given window plus how far they lagged the newest stamp
+            lag = int(np.max(newest[late] - stamps_ns[late]))
+            self.window_ns = min(self.max_window_ns, max(self.window_ns,
+                                                         self.base_window_ns + lag))
         keep = release >= run_ns.size
         self._held = (seq[keep] - n, held_ns[keep], held_kinds[keep], held_rows[keep])
         go = ~keep

@@ -6,8 +6,9 @@ import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from g25_dynamics import inputs, kernel
-from g25_dynamics.simulator import SimulatorConfig
+from g25_dynamics.simulator import Response, SimulatorConfig
 from g25_dynamics.stream import GangwayStream
+from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import replay, seatrial
 from g25_io.params_file import load_params
@@ -62,7 +63,7 @@ def messages():
     return sorted(out, key=lambda m: m[2])
 
 
-def per_message(messages, shift_ns=0, reorder_window_s=0.0):
+def per_message(messages, shift_ns=0, reorder_window_s=0.0, max_reorder_window_s=None):
     """The simulator node's path, without DDS: each message converted by the node's own
     converters and pushed alone, in the order it arrived (log time; at equal log times joint
     commands, wind, deck samples), the rest of the reorder window flushed at the end."""
@@ -71,7 +72,8 @@ def per_message(messages, shift_ns=0, reorder_window_s=0.0):
                'wind': (kernel.WIND, simulator_node.wind_row)}
     rank = {kernel.JOINTS: 0, kernel.WIND: 1, kernel.DECK: 2}
     arrivals = sorted(messages, key=lambda m: (m[2], rank[convert[m[0].lstrip('/')][0]]))
-    stream = GangwayStream(PARAMS, CONFIG, POSE, reorder_window_s=reorder_window_s)
+    stream = GangwayStream(PARAMS, CONFIG, POSE, reorder_window_s=reorder_window_s,
+                           max_reorder_window_s=max_reorder_window_s)
     stamps, outputs, codes, late = [], [], [], []
     for topic, msgtype, _, raw in arrivals:
         kind, row_of = convert[topic.lstrip('/')]
@@ -252,3 +254,30 @@ def test_a_refused_message_changes_nothing_and_equal_stamps_go_joints_first():
     assert stream.simulator.joint_targets['telescope'] == 16.0
     stream.push([kernel.DECK], [3 * 10**9], [deck])
     assert stream.simulator.joint_targets['telescope'] == 20.0
+
+
+def test_the_window_grows_to_what_a_node_that_falls_behind_needs(messages):
+    """Joint commands and wind 2 s behind the deck, as a starved node gets them (each topic
+    as late as its queue is deep): with the window fixed at 0.2 s nearly all are applied
+    late and the damage is hundreds of times the stamp order's; grown (to 0.2 s plus the
+    lag of the first late one) only the first 2 s of them are late, and after the record
+    that a deck gap ends the outputs are the stamp order's exactly."""
+    in_order, expected, _, _ = per_message(messages)
+    late = late_arrivals(messages, 2_000_000_000)
+    curve = parse_sn_curve('B1')
+
+    def damage(stamps, outputs):
+        acc = MinerAccumulator(curve, 0.0, 5.0)
+        series = Response.of(replay.stamp_seconds(stamps), outputs)
+        return replay.count_damage(acc, stamps, series)[1][-1]
+
+    stamps, fixed, _, stream = per_message(late, reorder_window_s=0.2)
+    assert stream.late > 1000 and stream.window_ns == 200_000_000    # measured 1073
+    assert damage(stamps, fixed) > 100 * damage(in_order, expected)  # measured 359x
+    stamps, grown, _, stream = per_message(late, reorder_window_s=0.2, max_reorder_window_s=10)
+    np.testing.assert_array_equal(stamps, in_order)
+    # 40 joint commands and 20 wind samples a 2 s lag holds (measured 54 late).
+    assert stream.late <= 60 and stream.window_ns == pytest.approx(2.2e9, abs=1e6)
+    assert damage(stamps, grown) == pytest.approx(damage(in_order, expected), rel=1e-4)
+    after_gap = stamps >= SPEC.start_ns + int(GAP_S[1] * 1e9)
+    np.testing.assert_array_equal(grown[after_gap], expected[after_gap])

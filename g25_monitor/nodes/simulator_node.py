@@ -62,6 +62,10 @@ PARAMETERS = {
     'reorder_window_s': (0.2, 'deck samples wait this much stamp time for late joint commands '
                          'and wind, so that those apply in stamp order (s); outputs come that '
                          'much later', (0.0, 10.0)),
+    'max_reorder_window_s': (10.0, 'the reorder window grows by how late an input came that '
+                             'arrived after later deck samples, up to this (s): a node that '
+                             'falls behind gets each topic as late as its queue is deep',
+                             (0.0, 60.0)),
     'max_future_s': (5.0, 'an input stamped more than this after the node clock (ROS time, s) '
                      'is refused as stamp_future', (0.01, 86400.0)),
     'max_gap_s': (5.0, 'a longer interval between deck samples (stamp time, s) ends a record: '
@@ -277,7 +281,8 @@ class SimulatorNode(Node):
              'telescope': p['initial_telescope_m']},
             constant_wind=(p['wind_x_m_s'], p['wind_y_m_s'], p['wind_z_m_s']),
             max_gap_s=p['max_gap_s'], max_future_s=p['max_future_s'],
-            reorder_window_s=p['reorder_window_s'])
+            reorder_window_s=p['reorder_window_s'],
+            max_reorder_window_s=p['max_reorder_window_s'])
         # Before any subscription exists, so that no input waits or is lost meanwhile: every
         # telescope-speed transition (from the disk cache after the first start) and the
         # compiled code (numba's cache after the first start after an install).
@@ -291,6 +296,7 @@ class SimulatorNode(Node):
         self.errors, self.window_errors, self.last_error = 0, 0, None
         self.deck_gaps = SampleGaps()
         self.late = {t.name: 0 for t in contract.INPUTS}
+        self._late_reported = 0
         self.gravity = params.loads.gravity_m_s2
         self.outside = np.zeros(len(envelope.INPUT_CHECKS + envelope.OUTPUT_CHECKS), np.int64)
         """Deck samples and outputs outside the model's envelope, per check."""
@@ -461,6 +467,12 @@ class SimulatorNode(Node):
             problems.append(f'{rejected} messages refused')
         if self.window_errors:
             problems.append(f'{self.window_errors} callback errors, the last: {self.last_error}')
+        late = sum(self.late.values())
+        if late > self._late_reported:
+            problems.append(f'{late - self._late_reported} inputs applied late, after later deck '
+                            'samples (outputs differ from the replay); reorder window now '
+                            f'{self.stream.window_ns * 1e-9:.2f} s')
+        self._late_reported = late
         new = self.outside - self._outside_reported
         self._outside_reported = self.outside.copy()
         problems += [f"{n} samples outside the model's envelope ({check})" for check, n in
@@ -479,6 +491,7 @@ class SimulatorNode(Node):
                            f'{self.first_output_s:.3f}'))
         values.append(('deck/imu inferred dropped', str(self.deck_gaps.dropped)))
         values.append(('deck/imu waiting (reorder window)', str(self.stream.waiting)))
+        values.append(('reorder window s', f'{self.stream.window_ns * 1e-9:.3f}'))
         values.append(('deck/imu before the first joint command (not applied)',
                        str(self.stream.unposed)))
         values += [(f'{topic} late', str(n)) for topic, n in self.late.items()]
