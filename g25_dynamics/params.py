@@ -147,6 +147,16 @@ class GangwayParams:
             raise ValueError(f'length {length!r} m is outside the extension range [{lo}, {hi}] m')
         return length
 
+    def stress_omissions(self):
+        """What the base stress (chord bending stress, eq. 5.3) leaves out with these
+        parameters, one line each: with a warping constant the chords also carry the warping
+        normal stress E ω β'' (docs/VALIDATION.md §1.6), not in the outputs."""
+        return [f'{name}.warping_constant_m6 = {boom.warping_constant_m6:g} m^6: the warping '
+                'normal stress at the chords is not in the base stress, so the damage is '
+                'understated' for name, boom in (('main_boom', self.main_boom),
+                                                 ('t_boom', self.t_boom))
+                if boom.warping_constant_m6 > 0]
+
 
 # Keys whose value may be zero or negative; every other number must be positive.
 _SIGNED = {'shear_centre_offset_m', 'luff_min_rad', 'luff_max_rad'}

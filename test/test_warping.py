@@ -191,3 +191,14 @@ def test_the_length_grid_carries_the_warping_model():
     _, model = beam.gangway_models(params, 20.5)
     assert model.size == plain.size - 1 - plain.mesh.step_nodes.size
     np.testing.assert_array_equal(reduction.field_transfer(model, model), np.eye(model.size))
+
+
+def test_a_warping_constant_says_the_base_stress_leaves_out_its_normal_stress(tmp_path):
+    # The node logs these lines as WARN at start, g25 simulate and g25 replay as warnings.
+    assert PARAMS.stress_omissions() == []
+    raw = yaml.safe_load((CONFIG / 'g25.yaml').read_text())
+    raw['main_boom']['warping_constant_m6'] = GAMMA_MAIN
+    path = tmp_path / 'warping.yaml'
+    path.write_text(yaml.safe_dump(raw))
+    (line,) = load_params(path).stress_omissions()
+    assert line.startswith('main_boom.warping_constant_m6 = ') and 'understated' in line

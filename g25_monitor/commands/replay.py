@@ -61,7 +61,7 @@ def run(args):
     paths = [Path(p) for p in args.bags]
     record, result = timed_replay(paths, params, SimulatorConfig(), curve, initial,
                                   progress=not args.no_progress)
-    for warning in record.bag.warnings:
+    for warning in params.stress_omissions() + record.bag.warnings:
         print(f'g25 replay: warning: {warning}', file=sys.stderr)
     if args.out:
         write_outputs(Path(args.out), paths, record)

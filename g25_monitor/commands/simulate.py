@@ -14,6 +14,7 @@ the contract's fields and ``damage_per_operational_cycle`` with the monitor's
 from dataclasses import replace
 import math
 from pathlib import Path
+import sys
 
 import numpy as np
 
@@ -182,6 +183,8 @@ def write_outputs(directory, name, series):
 
 def run(args):
     params = load_params(args.params)
+    for warning in params.stress_omissions():
+        print(f'g25 simulate: warning: {warning}', file=sys.stderr)
     length = None if args.length is None else parse_length(args.length, params)
     config = SimulatorConfig(dead_weight=not args.no_dead_weight)
     curve = parse_sn_curve(args.sn_curve)

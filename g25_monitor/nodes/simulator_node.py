@@ -286,6 +286,8 @@ class SimulatorNode(Node):
         warm_up(params, config)
         self.get_logger().info(f'ready in {time.monotonic() - started:.2f} s: subscribing to '
                                'the inputs')
+        for omission in params.stress_omissions():
+            self.get_logger().warning(omission)
         self.response = None
         """The latest response (every deck sample, published or not)."""
         self.errors, self.window_errors, self.last_error = 0, 0, None
