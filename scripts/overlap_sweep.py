@@ -7,7 +7,7 @@ frequencies (rad/s) and the base stress per unit tip deflection (MPa/m) of the f
 vertical mode and of a static tip force in each plane, beside the summed overlap (today's model)
 and two booms tied rigidly at the overlap ends. Prints Markdown tables.
 
-Usage: python bench/overlap_sweep.py [--params FILE] [--track 1.0]
+Usage: python scripts/overlap_sweep.py [--params FILE] [--track 1.0]
 """
 import argparse
 
