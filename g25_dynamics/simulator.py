@@ -91,6 +91,7 @@ class SimulatorConfig:
     wind_spread: bool = False
     wind_sensor_m: float = 0.0
     wind_spread_seed: int = 0
+    wind_spread_latency_s: float = 20.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,7 +235,8 @@ class Simulator:
         self._pending = None
         self._tables_key, self._entry = None, None
         self._spread = turbulence.PointWindSpread(
-            self.wind_points_m, config.wind_sensor_m, config.wind_spread_seed) \
+            self.wind_points_m, config.wind_sensor_m, config.wind_spread_seed,
+            config.wind_spread_latency_s) \
             if config.wind_spread else None
         kernel.respond(self.state, self.options, *self._tables(), *self._loads)
         # The compiled loop looked up now (compiled, or loaded from numba's cache, once per
@@ -496,8 +498,7 @@ class Simulator:
             return rows
         rows = rows.copy()
         for i in spread:
-            factors = self._spread.factors(float(stamps[i]), rows[i, :3])
-            rows[i] = inputs.wind_field_row(rows[i, :3], factors)
+            rows[i] = inputs.wind_field_row(*self._spread.field(float(stamps[i]), rows[i, :3]))
         return rows
 
     def advance(self, stamp_s):

@@ -89,127 +89,223 @@ def coherent_field(positions_m, samples, dt_s, mean_speed_m_s, seed,
     return np.fft.irfft(spectrum, n=samples, axis=0)
 
 
-def minimum_phase_filter(magnitude, taps):
-    """Causal FIR (taps,) of the minimum phase with the gain ``magnitude`` (M // 2 + 1,) on
-    an rfft grid of M points: the folded real cepstrum (Oppenheim and Schafer, the
-    homomorphic method), truncated to ``taps`` (taps ≤ M / 4 keeps the cepstrum's aliasing
-    small). The gain is floored at 1e-4 of its peak (-80 dB): a zero (the conditioned
-    remainder's at f = 0) has no finite logarithm."""
-    size = 2 * (magnitude.size - 1)
-    cepstrum = np.fft.irfft(np.log(np.maximum(magnitude, 1e-4 * np.max(magnitude))), size)
-    fold = np.zeros(size)
-    fold[0], fold[size // 2] = cepstrum[0], cepstrum[size // 2]
-    fold[1:size // 2] = 2.0 * cepstrum[1:size // 2]
-    return np.fft.irfft(np.exp(np.fft.rfft(fold)), size)[:taps]
+def zero_phase_filter(gain, half_taps, taper=False):
+    """Symmetric FIR (2 ``half_taps`` + 1,), centre at index ``half_taps``, of the real, even
+    gain ``gain`` (M // 2 + 1,) on an rfft grid of M points: its impulse response (the
+    inverse transform) truncated to ±``half_taps`` samples, by a rectangular window or, with
+    ``taper``, a Hann window, plus that window times the constant that restores the DC gain
+    ``gain[0]``. The rectangle keeps the core of a short response (the Lorentzian of
+    exp(-a |f|)): its error lies below about 1 / (2 half_taps dt), where the cut tail's
+    lay; the Hann window smooths the gain instead of rippling it, for a long response cut
+    far out. docs/VALIDATION.md §6.3 gives the gain errors against the half-length."""
+    size = 2 * (gain.size - 1)
+    t = np.arange(-half_taps, half_taps + 1)
+    window = 0.5 * (1.0 + np.cos(np.pi * t / (half_taps + 1))) if taper else np.ones(t.size)
+    taps = np.fft.irfft(gain, size)[t % size] * window
+    return taps + (gain[0] - np.sum(taps)) * window / np.sum(window)
+
+
+def _fir_grid(half_taps):
+    """An rfft grid size for designing a FIR of ±``half_taps``: a power of two at least eight
+    times its length, so that the gain's sampled response aliases little into it."""
+    return 1 << int(np.ceil(np.log2(8 * (2 * half_taps + 1))))
 
 
 class PointWindSpread:
-    """A point wind measurement spread over the boom with the Davenport coherency, causally.
+    """A point wind measurement spread over the boom as the Gaussian field conditioned on it.
 
-    The points ``positions_m`` along the boom are a chain from the sensor at ``sensor_m``:
-    each point's along-wind fluctuation is its neighbour's towards the sensor through a
-    causal filter of gain exp(-c f Δ / U) (Δ their distance) plus seeded white noise through
-    a filter of gain √(S(f) (1 - exp(-2 c f Δ / U)) / (2 dt)), S the Frøya spectrum. For a
-    sensor series of spectrum S this is the Gaussian field conditioned on it in magnitude: the
-    coherency of the exponential form multiplies along a line, so every pair has Davenport's
-    magnitude of coherence and every point the spectrum S; the sensor's own point carries the
-    measured series. Not in phase: Davenport's coherency is real, the causal filters' is not,
-    so the co-spectrum comes out low (docs/VALIDATION.md §6.3).
+    For a sensor series u_s of the Frøya spectrum S at ``sensor_m`` and points ``positions_m``
+    along the boom with Davenport's (real) coherency γ(f, Δ) = exp(-c f Δ / U), the field
+    conditioned on the whole series is
+
+        u_j = γ(f, Δ_js) u_s + r_j,   r independent of u_s with cross-spectrum
+        S (γ(Δ_jk) - γ(Δ_js) γ(Δ_ks)),
+
+    the conditional mean a zero-phase filter of the sensor series (:func:`zero_phase_filter`
+    of the Lorentzian exp(-a |f|), ±``latency_s``). So the field at a row is the conditional
+    field ``latency_s`` earlier: the filter's half that looks ahead is the rows since. The
+    sensor's own point carries the measured velocity ``latency_s`` late exactly; so does the
+    direction at every point.
+
+    γ multiplies along a line (γ(Δ₁ + Δ₂) = γ(Δ₁) γ(Δ₂)), so points on either side of the
+    sensor are independent given it and, on one side, the remainder is a chain from the
+    sensor: each point's is its neighbour's towards the sensor through the zero-phase gain
+    γ(gap) plus an innovation of spectrum S (1 - γ(gap)²). It is built as the sum, over the
+    points m between a point k and the sensor (k included), of white noise through the one
+    zero-phase filter γ(Δ_km) √(S (1 - γ(gap_m)²)) (±``memory_s``, Hann-tapered, DC gain 0), so that the
+    truncations do not add up along the chain. The noise is seeded and ours, so it is drawn
+    ahead and filtered in blocks (FFT, overlap-add): only the sensor series limits the
+    latency.
 
     The mean speed U is the measured speed's exponential mean over ``mean_time_s`` (s), the
-    plain mean of the rows so far while they span less; the fluctuation is the speed less it. Rows are taken at the interval between them (taken as
-    regular; a row at the previous one's stamp at the interval before); the filters are designed for U in steps of ``speed_step_m_s`` and that interval
-    to 1 ms, truncated to ``memory_s`` (s). Deterministic in the stream of rows: the same rows
-    give the same factors whatever the calls they come in.
+    plain mean of the rows so far while they span less. Rows are taken at the interval
+    between them (taken as regular; a row at the previous one's stamp at the interval
+    before); the filters are designed for U in steps of ``speed_step_m_s`` (redesigned when U
+    is more than a step from the design's) and that interval to 1 ms. Before ``latency_s`` of rows the wind before the record is taken as the first
+    row's (the first row itself acts uniformly: no interval yet). Deterministic in the
+    stream of rows: the same rows give the same field whatever the calls they come in.
     """
 
-    def __init__(self, positions_m, sensor_m=0.0, seed=0, decay=DAVENPORT_DECAY,
-                 height_m=REFERENCE_HEIGHT_M, mean_time_s=600.0, memory_s=60.0,
-                 speed_step_m_s=0.5):
+    def __init__(self, positions_m, sensor_m=0.0, seed=0, latency_s=20.0,
+                 decay=DAVENPORT_DECAY, height_m=REFERENCE_HEIGHT_M, mean_time_s=600.0,
+                 memory_s=120.0, speed_step_m_s=0.5):
         y = np.asarray(positions_m, dtype=float)
-        order = np.argsort(np.abs(y - sensor_m), kind='stable')
-        # Each point's parent: the nearest point between it and the sensor (-1: the sensor).
-        self.parent = np.full(y.size, -1)
-        for rank, k in enumerate(order):
-            closer = [j for j in order[:rank] if (y[j] - sensor_m) * (y[k] - sensor_m) > 0
-                      or y[j] == sensor_m]
-            if closer:
-                self.parent[k] = max(closer, key=lambda j: abs(y[j] - sensor_m))
-        self.order = order
-        self.gap = np.abs(y - np.where(self.parent >= 0, y[self.parent], sensor_m))
-        self.source = 1 + self.parent   # history row of each point's input (0: the sensor)
-        self.decay, self.height_m = decay, height_m
+        self.distance = np.abs(y - sensor_m)
+        side = np.sign(y - sensor_m)
+        # path[k, m]: m lies between the sensor and k, on k's side (k included).
+        self.path = (side[:, None] == side[None, :]) & (side[:, None] != 0) & \
+            (self.distance[None, :] <= self.distance[:, None])
+        # Each point's gap to its neighbour towards the sensor (or to the sensor).
+        nearer = np.where(self.path & (self.distance[None, :] < self.distance[:, None]),
+                          self.distance[None, :], 0.0)
+        self.gap = self.distance - nearer.max(axis=1)
+        self.separation = np.abs(y[:, None] - y[None, :])
+        self.decay, self.height_m, self.latency_s = decay, height_m, latency_s
         self.mean_time_s, self.memory_s, self.speed_step = mean_time_s, memory_s, speed_step_m_s
         self.rng = np.random.default_rng(seed)
         self.mean_speed, self.last_stamp, self.interval = None, None, None
-        self.elapsed = 0.0
-        self.history = None   # (1 + P inputs + P noises, 2 taps): doubled ring buffer
+        self.elapsed, self.speed_level = 0.0, None
+        self.rows = 0
+        self.history = None   # (2 capacity, 4): speed and velocity, a doubled ring, newest first
         self.cursor = 0
-        self._designs = {}
+        self.rest = np.zeros((0, y.size))   # the remainder from sample rest_start on
+        self.rest_start, self.noise_next = 0, None
+        self._means, self._rests = {}, {}
 
-    def _filters(self, mean_speed, dt):
-        """(taps, gains (P, taps), noise filters (P, taps)) for U and the row interval."""
-        key = (round(mean_speed / self.speed_step), round(dt * 1e3))
-        if key not in self._designs:
-            speed, dt = max(key[0] * self.speed_step, self.speed_step), key[1] * 1e-3
-            taps = max(int(round(self.memory_s / dt)), 2)
-            size = 8 * taps
+    def _key(self, mean_speed, dt):
+        """The design's (speed step, interval in ms): the speed step kept until U is more than
+        a step from it (a hysteresis: a U at a step's boundary would switch the filters at
+        every row, and the switching is itself a fluctuation)."""
+        level = self.speed_level
+        if level is None or abs(mean_speed - level * self.speed_step) > self.speed_step:
+            self.speed_level = level = round(mean_speed / self.speed_step)
+        return level, round(dt * 1e3)
+
+    def _design(self, key):
+        speed, dt = max(key[0] * self.speed_step, self.speed_step), max(key[1], 1) * 1e-3
+        return speed, dt
+
+    def _mean_filters(self, key):
+        """(half taps K, gains (P, 2K + 1)): each point's zero-phase filter on the sensor."""
+        if key not in self._means:
+            speed, dt = self._design(key)
+            half = max(int(round(self.latency_s / dt)), 1)
+            f = np.fft.rfftfreq(_fir_grid(half), dt)
+            gains = np.zeros((self.distance.size, 2 * half + 1))
+            for k, d in enumerate(self.distance):
+                if d == 0.0:
+                    gains[k, half] = 1.0   # the sensor's point: the measured series itself
+                else:
+                    gains[k] = zero_phase_filter(
+                        davenport_coherency(f, d, speed, self.decay), half)
+            self._means[key] = (half, gains)
+        return self._means[key]
+
+    def _rest_filters(self, key):
+        """(half taps K_r, grid N, pairs (k, m), their zero-phase filters' transforms on the
+        N grid (N // 2 + 1, pairs)): γ(Δ_km) √(S (1 - γ(gap_m)²) / (2 dt)) for m on k's path (unit white noise)."""
+        if key not in self._rests:
+            speed, dt = self._design(key)
+            half = max(int(round(self.memory_s / dt)), 1)
+            size = _fir_grid(half)
             f = np.fft.rfftfreq(size, dt)
-            rho = davenport_coherency(f[None], self.gap[:, None], speed, self.decay)
             spectrum = froya_spectrum(f, speed, self.height_m)
-            gains, noise = np.zeros((rho.shape[0], taps)), np.zeros((rho.shape[0], taps))
-            gains[:, 0] = 1.0   # a point at its parent's place carries its series
-            for k in np.flatnonzero(self.gap > 0.0):
-                gains[k] = minimum_phase_filter(rho[k], taps)
-                noise[k] = minimum_phase_filter(
-                    np.sqrt(spectrum * (1.0 - rho[k] ** 2) / (2.0 * dt)), taps)
-            self._designs[key] = (taps, gains, noise)
-        return self._designs[key]
+            pairs = np.argwhere(self.path & (self.gap[None, :] > 0.0))
+            transforms = np.empty((f.size, len(pairs)))
+            for i, (k, m) in enumerate(pairs):
+                # white noise of unit variance has the one-sided spectrum 2 dt
+                innovation = np.sqrt(spectrum * -np.expm1(
+                    -2.0 * self.decay * f * self.gap[m] / speed) / (2.0 * dt))
+                gain = davenport_coherency(f, self.separation[k, m], speed, self.decay) * \
+                    innovation
+                taps = zero_phase_filter(gain, half, taper=True)
+                laid = np.zeros(size)
+                laid[np.arange(-half, half + 1) % size] = taps
+                transforms[:, i] = np.fft.rfft(laid).real   # real: the taps are even
+            self._rests = {key: (half, size, pairs, transforms)}   # the newest design only
+        return self._rests[key]
 
-    def factors(self, stamp_s, velocity):
-        """Factors (P,) on the measured ``velocity`` (m/s) at the points, for the row at
-        ``stamp_s`` (s): each point's speed U + u'_k over the measured speed."""
+    def _remainder(self, key, sample):
+        """The remainder (P,) at ``sample``: noise blocks drawn and filtered until it is
+        complete (no later block reaches it)."""
+        half, size, pairs, transforms = self._rest_filters(key)
+        points = self.gap.size
+        if self.noise_next is None:
+            self.noise_next = -half   # stationary from sample 0
+        while self.noise_next - half <= sample:
+            block = 2 * half   # short, so that each block's design is of the U of its time
+            noise = np.zeros((size, points))
+            noise[half:half + block] = self.rng.standard_normal((block, points))
+            spectra = np.fft.rfft(noise, axis=0)
+            mixed = np.zeros((spectra.shape[0], points), dtype=complex)
+            for i, (k, m) in enumerate(pairs):
+                mixed[:, k] += transforms[:, i] * spectra[:, m]
+            out = np.fft.irfft(mixed, size, axis=0)   # samples noise_next - half on
+            first = self.noise_next - half
+            end = first + size
+            if end > self.rest_start + self.rest.shape[0]:
+                grown = np.zeros((end - self.rest_start, points))
+                grown[:self.rest.shape[0]] = self.rest
+                self.rest = grown
+            skip = max(self.rest_start - first, 0)   # already used (a design of another K_r)
+            self.rest[first + skip - self.rest_start:end - self.rest_start] += out[skip:]
+            self.noise_next += block
+        used = sample - self.rest_start
+        value = self.rest[used].copy()
+        self.rest, self.rest_start = self.rest[used + 1:], sample + 1
+        return value
+
+    def field(self, stamp_s, velocity):
+        """(velocity (3,), factors (P,)) for the row at ``stamp_s`` (s) of the measured
+        ``velocity`` (m/s): the measured velocity ``latency_s`` before and the factors on it
+        at the points, each point's speed over the measured one."""
+        velocity = np.asarray(velocity, dtype=float)
         speed = float(np.linalg.norm(velocity))
         if self.mean_speed is None:
             self.mean_speed, self.last_stamp = speed, stamp_s
+            self.history = np.tile(np.concatenate([[speed], velocity]), (2, 1))
+            return velocity, np.ones(self.gap.size)
         if stamp_s > self.last_stamp:   # a row at the previous one's stamp: at its interval
             self.interval, self.last_stamp = stamp_s - self.last_stamp, stamp_s
-        if self.interval is None:
-            return np.ones(self.gap.size)
+        if self.interval is None:   # a second row at the first one's stamp
+            return velocity, np.ones(self.gap.size)
         dt = self.interval
         # The mean of all rows so far until the exponential mean has its memory.
         self.elapsed += dt
         weight = max(1.0 - np.exp(-dt / self.mean_time_s), dt / self.elapsed)
         self.mean_speed += weight * (speed - self.mean_speed)
-        taps, gains, noise = self._filters(self.mean_speed, dt)
-        points = self.gap.size
-        if self.history is None or self.history.shape[1] != 2 * taps:
-            self.history, self.cursor = np.zeros((1 + 2 * points, 2 * taps)), 0
-        self.cursor = (self.cursor - 1) % taps
-        c = self.cursor
-        # Newest first: the window history[:, c:c + taps] holds samples n, n-1, ...
-        self.history[0, c] = self.history[0, c + taps] = speed - self.mean_speed
-        draws = self.rng.standard_normal(points)
-        self.history[1 + points:, c] = self.history[1 + points:, c + taps] = draws
-        fluctuation = _chain_step(self.history, c, gains, noise, self.source, self.order)
-        if speed == 0.0:
-            return np.ones(points)
-        return (self.mean_speed + fluctuation) / speed
+        key = self._key(self.mean_speed, dt)
+        half, gains = self._mean_filters(key)
+        self._push(np.concatenate([[speed], velocity]), gains.shape[1])
+        window = self.history[self.cursor:self.cursor + gains.shape[1]]
+        speeds = _filter_step(gains, window[:, 0]) + self._remainder(key, self.rows)
+        self.rows += 1
+        delayed = window[half]
+        if delayed[0] == 0.0:
+            return delayed[1:].copy(), np.ones(self.gap.size)
+        return delayed[1:].copy(), speeds / delayed[0]
+
+    def _push(self, row, taps):
+        """Put ``row`` newest into the doubled ring buffer, grown to at least ``taps`` rows
+        (the older end padded with the oldest row: the wind before the record)."""
+        capacity = self.history.shape[0] // 2
+        if taps > capacity:
+            ordered = self.history[self.cursor:self.cursor + capacity]
+            grown = np.vstack([ordered, np.repeat(ordered[-1:], taps - capacity, axis=0)])
+            self.history, self.cursor, capacity = np.vstack([grown, grown]), 0, taps
+        self.cursor = (self.cursor - 1) % capacity
+        self.history[self.cursor] = self.history[self.cursor + capacity] = row
 
 
 @numba.njit(cache=True)
-def _chain_step(history, cursor, gains, noise, source, order):
-    """The points' new fluctuations (P,) of :class:`PointWindSpread`, in chain order (a
-    parent before its children), written into the doubled ring buffer ``history`` whose
-    window ``cursor:cursor + taps`` holds the samples newest first."""
+def _filter_step(gains, window):
+    """Each point's filtered speed (P,): ``gains`` (P, taps) on the newest ``window``
+    (taps,) of the sensor's speed, newest first (the filters are symmetric)."""
     points, taps = gains.shape
-    out = np.empty(points)
-    for k in order:
+    out = np.zeros(points)
+    for k in range(points):
         total = 0.0
-        row, noise_row = source[k], 1 + points + k
         for t in range(taps):
-            total += gains[k, t] * history[row, cursor + t] + \
-                noise[k, t] * history[noise_row, cursor + t]
+            total += gains[k, t] * window[t]
         out[k] = total
-        history[1 + k, cursor] = history[1 + k, cursor + taps] = total
     return out
