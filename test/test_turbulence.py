@@ -102,58 +102,115 @@ def test_seeded():
 
 SPREAD_DT = 0.1
 SPREAD_SAMPLES = 2 ** 16
-SPREAD_SETTLE = 6000   # the filters' memory and the mean's start
-SPREAD_BANDS = ((0.03, 0.1, 0.12, 0.06), (0.1, 0.5, 0.06, 0.03), (0.5, 2.0, 0.06, 0.03),
-                (2.0, 5.0, 0.06, None))
-"""(f lo, f hi, bound on the spectrum's band-mean error, on the coherence's band-mean error)."""
+SPREAD_SETTLE = 6000   # the mean's start (its first 600 s)
+LATENCY = 20.0
+DELAY = int(round(LATENCY / SPREAD_DT))
+SPREAD_BANDS = ((0.03, 0.1, 0.14, 0.045, 0.04), (0.1, 0.5, 0.07, 0.04, 0.03),
+                (0.5, 2.0, 0.03, 0.03, 0.03), (2.0, 5.0, 0.03, None, None))
+"""(f lo, f hi, bounds on the band-mean error of the spectrum (relative), of the co-coherence
+and of the magnitude-squared coherence (absolute)), set from the measured errors
+(docs/VALIDATION.md §6.3)."""
+
+
+def _spread_series(measured, sensor, seed=1, latency=LATENCY):
+    """The spread speeds (rows, P) of a measured speed series at 10 Hz along x."""
+    spreader = turbulence.PointWindSpread(POSITIONS, sensor, seed=seed, latency_s=latency)
+    out = []
+    for k, s in enumerate(measured):
+        velocity, factors = spreader.field(k * SPREAD_DT, (s, 0.0, 0.0))
+        out.append(factors * velocity[0])
+    return np.array(out)
 
 
 @pytest.fixture(scope='module', params=[0.0, 12.5], ids=['sensor at the hinge', 'mid-boom'])
 def spread(request):
-    """A Frøya series at the sensor, 1.8 h at 10 Hz, spread over the eight wind points."""
+    """A Frøya series at the sensor, 1.8 h at 10 Hz, spread over the eight wind points; the
+    measured series returned delayed by the latency, beside the spread."""
     sensor = request.param
     measured = MEAN_SPEED + turbulence.coherent_field([sensor], SPREAD_SAMPLES, SPREAD_DT,
                                                       MEAN_SPEED, seed=5)[:, 0]
-    spreader = turbulence.PointWindSpread(POSITIONS, sensor, seed=1)
-    speeds = np.array([spreader.factors(k * SPREAD_DT, (s, 0.0, 0.0)) * s
-                       for k, s in enumerate(measured)])
-    return sensor, measured[SPREAD_SETTLE:], speeds[SPREAD_SETTLE:]
+    speeds = _spread_series(measured, sensor)
+    return sensor, measured[SPREAD_SETTLE - DELAY:-DELAY], speeds[SPREAD_SETTLE:]
 
 
-def test_spread_carries_the_measurement_at_the_sensor(spread):
+def test_spread_carries_the_measurement_latency_late_at_the_sensor():
+    """The sensor's point is the measured velocity L late exactly, direction included; before
+    L of rows the first row's (the wind before the record), the first row itself uniform."""
+    rng = np.random.default_rng(2)
+    spreader = turbulence.PointWindSpread(POSITIONS, 0.0, seed=1, latency_s=LATENCY)
+    measured = np.column_stack([MEAN_SPEED + rng.normal(size=600), rng.normal(size=600),
+                                np.zeros(600)])
+    out = [spreader.field(k * SPREAD_DT, v) for k, v in enumerate(measured)]
+    velocities = np.array([v for v, _ in out])
+    np.testing.assert_array_equal(velocities[DELAY:], measured[:-DELAY])
+    np.testing.assert_array_equal(velocities[:DELAY], np.tile(measured[0], (DELAY, 1)))
+    assert all(np.all(factors[0] == 1.0) for _, factors in out)
+    np.testing.assert_array_equal(out[0][1], np.ones(POSITIONS.size))
+    assert np.std([factors[-1] for _, factors in out[DELAY:]]) > 0.01
+
+
+@pytest.mark.slow
+def test_spread_sensor_point_and_spectrum(spread):
+    """The sensor's point is the delayed series; every point's Welch spectrum against Frøya."""
     sensor, measured, speeds = spread
-    at = np.flatnonzero(POSITIONS == sensor)
-    for k in at:
-        np.testing.assert_allclose(speeds[:, k], measured, rtol=1e-12)
-
-
-def test_spread_spectrum_is_froya(spread):
-    _, _, speeds = spread
+    for k in np.flatnonzero(POSITIONS == sensor):
+        np.testing.assert_array_equal(speeds[:, k], measured)
     f, P = scipy.signal.welch(speeds - speeds.mean(0), fs=1 / SPREAD_DT, nperseg=1024, axis=0)
     target = turbulence.froya_spectrum(f, MEAN_SPEED)
-    for lo, hi, bound, _ in SPREAD_BANDS:
+    for lo, hi, bound, _, _ in SPREAD_BANDS:
         m = _band(f, lo, hi)
         ratio = np.mean(P[m] / target[m, None], axis=0)
         assert np.all(np.abs(ratio - 1.0) < bound), (lo, hi, ratio)
 
 
-def test_spread_coherence_is_davenport(spread):
-    """With the sensor series, and between points on either side of it."""
+@pytest.mark.slow
+def test_spread_co_coherence_is_davenport(spread):
+    """The co-coherence (the cross-spectrum's real part over √(S S), what sums into a mode's
+    force) against Davenport's γ, and the magnitude-squared coherence against γ², with the
+    delayed sensor series and between points on either side of it."""
     sensor, measured, speeds = spread
-    pairs = [(measured, speeds[:, k], POSITIONS[k] - sensor) for k in range(POSITIONS.size)]
+    pairs = [(measured, speeds[:, k], POSITIONS[k] - sensor) for k in range(POSITIONS.size)
+             if POSITIONS[k] != sensor]
     pairs.append((speeds[:, 1], speeds[:, 6], POSITIONS[6] - POSITIONS[1]))
     for a, b, separation in pairs:
-        f, C = scipy.signal.coherence(a, b, fs=1 / SPREAD_DT, nperseg=1024)
-        target = turbulence.davenport_coherency(f, separation, MEAN_SPEED) ** 2
-        for lo, hi, _, bound in SPREAD_BANDS[:3]:
+        f, cross = scipy.signal.csd(a, b, fs=1 / SPREAD_DT, nperseg=1024)
+        _, Pa = scipy.signal.welch(a, fs=1 / SPREAD_DT, nperseg=1024)
+        _, Pb = scipy.signal.welch(b, fs=1 / SPREAD_DT, nperseg=1024)
+        gamma = turbulence.davenport_coherency(f, separation, MEAN_SPEED)
+        for lo, hi, _, co_bound, msc_bound in SPREAD_BANDS[:3]:
             m = _band(f, lo, hi)
-            assert abs(np.mean(C[m] - target[m])) < bound, (separation, lo, hi)
+            co = np.mean(cross.real[m] / np.sqrt(Pa[m] * Pb[m]) - gamma[m])
+            msc = np.mean(np.abs(cross[m]) ** 2 / (Pa[m] * Pb[m]) - gamma[m] ** 2)
+            assert abs(co) < co_bound and abs(msc) < msc_bound, (separation, lo, hi, co, msc)
 
 
-def test_minimum_phase_filter_has_the_gain():
-    f = np.fft.rfftfreq(4800, SPREAD_DT)
-    gain = turbulence.davenport_coherency(f, 3.57, MEAN_SPEED)
-    h = turbulence.minimum_phase_filter(gain, 600)
-    response = np.abs(np.fft.rfft(h, 4800))
-    m = f < 2.0
-    np.testing.assert_allclose(response[m], gain[m], rtol=0.01)
+@pytest.mark.parametrize('latency, bounds', [(10.0, (0.11, 0.035, 0.009)),
+                                             (20.0, (0.03, 0.010, 0.003))])
+def test_zero_phase_filter_has_the_gain(latency, bounds):
+    """The truncated Lorentzian of the farthest point (25 m, 20 m/s) against exp(-c f Δ / U):
+    DC gain kept, band-max gain error at 0.03 to 0.1, 0.1 to 0.5, 0.5 to 2 Hz."""
+    half = int(round(latency / SPREAD_DT))
+    f = np.fft.rfftfreq(8 * (2 * half + 1), SPREAD_DT)
+    gain = turbulence.davenport_coherency(f, 25.0, MEAN_SPEED)
+    taps = turbulence.zero_phase_filter(gain, half)
+    assert np.sum(taps) == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(taps, taps[::-1], atol=1e-15)
+    response = np.abs(np.fft.rfft(taps, f.size * 2 - 2))   # |.|: the centre's delay
+    for (lo, hi), bound in zip(((0.03, 0.1), (0.1, 0.5), (0.5, 2.0)), bounds):
+        m = _band(f, lo, hi)
+        assert np.max(np.abs(response[m] - gain[m])) < bound, (lo, hi)
+
+
+def test_tapered_filter_has_the_gain():
+    """The remainder's filter of the farthest point's innovation, Hann-tapered to ±120 s at
+    10 Hz: its power against S (1 - γ²) γ², relative to S, above 0.03 Hz; DC gain 0."""
+    half = int(round(120.0 / SPREAD_DT))
+    f = np.fft.rfftfreq(8 * (2 * half + 1), SPREAD_DT)
+    spectrum = turbulence.froya_spectrum(f, MEAN_SPEED)
+    gain = np.sqrt(spectrum * (1.0 - turbulence.davenport_coherency(f, 3.57, MEAN_SPEED) ** 2)) \
+        * turbulence.davenport_coherency(f, 21.43, MEAN_SPEED)
+    taps = turbulence.zero_phase_filter(gain, half, taper=True)
+    assert abs(np.sum(taps)) < 1e-9
+    response = np.abs(np.fft.rfft(taps, f.size * 2 - 2))
+    m = f >= 0.03
+    assert np.max(np.abs(response[m] ** 2 - gain[m] ** 2) / spectrum[m]) < 5e-4

@@ -58,8 +58,8 @@ def test_stronger_wind_at_the_tip_bends_the_boom_more():
 
 def test_spread_wind_is_the_same_whatever_the_split():
     """Live (row by row) equals the replay (all rows at once): the spreader's state follows
-    the rows."""
-    config = replace(QUADRATIC, wind_spread=True, wind_spread_seed=3)
+    the rows (10 s of rows, twice the latency)."""
+    config = replace(QUADRATIC, wind_spread=True, wind_spread_seed=3, wind_spread_latency_s=5.0)
     rng = np.random.default_rng(0)
     t = np.arange(1, 2001) / 200.0
     stamps, kinds, rows = [], [], []

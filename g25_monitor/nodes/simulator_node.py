@@ -94,12 +94,14 @@ PARAMETERS = {
                                        'acceleration differentiated from the gyro (Hz)',
                                        (0.01, 50.0)),
     'wind_spread': (FROM_CONFIG, 'spread the measured wind over the boom as a turbulent field '
-                    'conditioned on it (Frøya spectrum, Davenport coherence; not yet for use: '
-                    'its co-spectrum is low); false: uniform',
-                    None),
+                    'conditioned on it (Frøya spectrum, Davenport coherence), acting '
+                    'wind_spread_latency_s late; false: uniform, at once', None),
     'wind_sensor_m': (FROM_CONFIG, "distance of the wind sensor from the hinge along the boom, "
                       "where the spread field is the measured wind (m)", (0.0, 100.0)),
     'wind_spread_seed': (FROM_CONFIG, 'seed of the spread field\'s noise', (0, 2 ** 31 - 1)),
+    'wind_spread_latency_s': (FROM_CONFIG, 'the spread wind acts this much stamp time late: '
+                              'the field conditioned on the measurement that long after (s)',
+                              (5.0, 120.0)),
     'deck_stale_s': (0.5, 'deck motion older than this (s, wall time) raises a diagnostics '
                      'warning', (0.01, 3600.0)),
     'joint_stale_s': (2.0, 'joint commands older than this (s, wall time), or none yet, raise '
