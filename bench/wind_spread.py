@@ -5,10 +5,9 @@ a measured wind and spread (``SimulatorConfig.wind_spread``, sensor at the hinge
 same series applied uniformly; B1 damage of the governing hot spot in the record, σx std
 and max |σx| at the base, tip twist std (docs/VALIDATION.md §6.3).
 
-Usage: python bench/wind_spread.py [--seeds 12 13 14] [--duration 600] [--uniform]
+Usage: python bench/wind_spread.py [--seeds 12 13 14 15] [--duration 600] [--uniform]
 """
 import argparse
-from dataclasses import replace
 
 import numpy as np
 
@@ -18,15 +17,6 @@ from g25_io.params_file import load_params
 from g25_monitor.commands.simulate import damage_parts
 
 POSE = {'luff': 0.0, 'slew': 0.0, 'telescope': 25.0}
-
-
-def measured(case, spread):
-    """``case`` (the generated field) with its hinge point's series as a uniform measured
-    wind, spread over the boom or not."""
-    hinge = case.wind_field(case.times())[:, 0:1] * np.array(case.initial_wind)
-    config = dict(case.config, wind_spread=spread)
-    return replace(case, name=case.name + (' spread' if spread else ' uniform'), config=config,
-                   wind=lambda t: hinge[:np.size(t)], wind_field=None)
 
 
 def statistics(params, case):
@@ -40,14 +30,15 @@ def statistics(params, case):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--seeds', type=int, nargs='+', default=[12, 13, 14])
+    parser.add_argument('--seeds', type=int, nargs='+', default=[12, 13, 14, 15])
     parser.add_argument('--duration', type=float, default=cases.TURBULENT_DURATION_S)
     parser.add_argument('--uniform', action='store_true', help='also the uniform wind')
     args = parser.parse_args()
     params = load_params()
     for seed in args.seeds:
         field = cases.turbulent_wind(params, POSE, duration=args.duration, seed=seed)
-        runs = [field, measured(field, True)] + ([measured(field, False)] if args.uniform else [])
+        runs = [field, cases.measured_at_hinge(field)] + \
+            ([cases.measured_at_hinge(field, spread=False)] if args.uniform else [])
         for case in runs:
             s = statistics(params, case)
             print(f"seed {seed} {case.name:24s} damage {s['damage']:.3e}  σx std "

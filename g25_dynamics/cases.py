@@ -241,6 +241,17 @@ def turbulent_wind(params, pose, mean_speed=TURBULENT_MEAN_SPEED_M_S,
                     wind=wind, wind_field=field, initial_wind=mean)
 
 
+def measured_at_hinge(case, spread=True):
+    """A turbulent-wind :class:`Scenario` (:func:`turbulent_wind`) with the field's hinge-point
+    series as a measured wind, uniform, spread over the boom by the simulator
+    (``SimulatorConfig.wind_spread``, sensor at the hinge) or not: the point-wind spread
+    beside the field it samples (docs/VALIDATION.md §6.3)."""
+    hinge = case.wind_field(case.times())[:, :1] * np.asarray(case.initial_wind)
+    return replace(case, name=f"{case.name} {'spread' if spread else 'uniform'}",
+                   config=dict(case.config, wind_spread=spread),
+                   wind=lambda t: hinge[:np.size(t)], wind_field=None)
+
+
 DRIVE_MODELS = ('kinematic', 'torque')
 
 

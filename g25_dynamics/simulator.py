@@ -69,9 +69,10 @@ class SimulatorConfig:
     Frøya spectrum), the measured series at ``wind_sensor_m`` (m from the hinge along the
     boom), the rest from seeded noise (``wind_spread_seed``); off, the measured wind acts
     uniformly along the boom. The field acts per node with ``wind_drag='quadratic'``; with
-    'linear' only its mean over the boom does. Its causal filters keep the coherence's
-    magnitude but not its phase: the co-spectrum, and the response, come out low
-    (docs/VALIDATION.md §6.3).
+    'linear' only its mean over the boom does;
+    wind_spread_latency_s: the spread wind acts this late (s): the field at a row is the one
+    conditioned on the measurement up to this long after it (zero-phase filters, so that the
+    co-spectrum is Davenport's; docs/VALIDATION.md §6.3).
     """
 
     time_step_s: float = 0.0025

@@ -13,6 +13,8 @@ constant does not tell apart).
 Deodatis 1991): per frequency the Cholesky factor of the cross-spectral matrix, random phases
 from a seeded generator, one inverse FFT per point.
 """
+import math
+
 import numba
 import numpy as np
 
@@ -90,19 +92,21 @@ def coherent_field(positions_m, samples, dt_s, mean_speed_m_s, seed,
 
 
 def zero_phase_filter(gain, half_taps, taper=False):
-    """Symmetric FIR (2 ``half_taps`` + 1,), centre at index ``half_taps``, of the real, even
-    gain ``gain`` (M // 2 + 1,) on an rfft grid of M points: its impulse response (the
-    inverse transform) truncated to ±``half_taps`` samples, by a rectangular window or, with
-    ``taper``, a Hann window, plus that window times the constant that restores the DC gain
-    ``gain[0]``. The rectangle keeps the core of a short response (the Lorentzian of
-    exp(-a |f|)): its error lies below about 1 / (2 half_taps dt), where the cut tail's
-    lay; the Hann window smooths the gain instead of rippling it, for a long response cut
-    far out. docs/VALIDATION.md §6.3 gives the gain errors against the half-length."""
-    size = 2 * (gain.size - 1)
+    """Symmetric FIRs (2 ``half_taps`` + 1, ...), centre at index ``half_taps``, of the real,
+    even gains ``gain`` (M // 2 + 1, ...) on an rfft grid of M points (along axis 0): their
+    impulse responses (the inverse transforms) truncated to ±``half_taps`` samples, by a
+    rectangular window or, with ``taper``, a Hann window, plus that window times the constant
+    that restores the DC gain ``gain[0]``. The rectangle keeps the core of a short response
+    (the Lorentzian of exp(-a |f|)): its error lies below about 1 / (2 half_taps dt), where
+    the cut tail's lay; the Hann window smooths the gain instead of rippling it, for a long
+    response cut far out. docs/VALIDATION.md §6.3 gives the gain errors against the
+    half-length."""
+    size = 2 * (np.shape(gain)[0] - 1)
     t = np.arange(-half_taps, half_taps + 1)
     window = 0.5 * (1.0 + np.cos(np.pi * t / (half_taps + 1))) if taper else np.ones(t.size)
-    taps = np.fft.irfft(gain, size)[t % size] * window
-    return taps + (gain[0] - np.sum(taps)) * window / np.sum(window)
+    window = window.reshape((-1,) + (1,) * (np.ndim(gain) - 1))
+    taps = np.fft.irfft(gain, size, axis=0)[t % size] * window
+    return taps + (gain[0] - np.sum(taps, axis=0)) * window / np.sum(window)
 
 
 def _fir_grid(half_taps):
@@ -169,8 +173,8 @@ class PointWindSpread:
         self.history = None   # (2 capacity, 4): speed and velocity, a doubled ring, newest first
         self.cursor = 0
         self.rest = np.zeros((0, y.size))   # the remainder from sample rest_start on
-        self.rest_start, self.noise_next = 0, None
-        self._means, self._rests = {}, {}
+        self.rest_start = self.noise_next = self.rest_half = 0   # noise drawn to noise_next
+        self._means, self._rest = {}, None
 
     def _key(self, mean_speed, dt):
         """The design's (speed step, interval in ms): the speed step kept until U is more than
@@ -191,76 +195,67 @@ class PointWindSpread:
             speed, dt = self._design(key)
             half = max(int(round(self.latency_s / dt)), 1)
             f = np.fft.rfftfreq(_fir_grid(half), dt)
-            gains = np.zeros((self.distance.size, 2 * half + 1))
-            for k, d in enumerate(self.distance):
-                if d == 0.0:
-                    gains[k, half] = 1.0   # the sensor's point: the measured series itself
-                else:
-                    gains[k] = zero_phase_filter(
-                        davenport_coherency(f, d, speed, self.decay), half)
+            gains = zero_phase_filter(davenport_coherency(
+                f[:, None], self.distance[None], speed, self.decay), half).T.copy()
+            gains[self.distance == 0.0] = np.arange(2 * half + 1) == half   # the measured series
             self._means[key] = (half, gains)
         return self._means[key]
 
     def _rest_filters(self, key):
-        """(half taps K_r, grid N, pairs (k, m), their zero-phase filters' transforms on the
-        N grid (N // 2 + 1, pairs)): γ(Δ_km) √(S (1 - γ(gap_m)²) / (2 dt)) for m on k's path (unit white noise)."""
-        if key not in self._rests:
+        """(half taps K_r, block grid N, pairs (k, m), their zero-phase filters' transforms on
+        the N grid (N // 2 + 1, pairs)): γ(Δ_km) √(S (1 - γ(gap_m)²) / (2 dt)) for m on k's path,
+        on unit white noise (whose one-sided spectrum is 2 dt). The newest design only."""
+        if self._rest is None or self._rest[0] != key:
             speed, dt = self._design(key)
             half = max(int(round(self.memory_s / dt)), 1)
-            size = _fir_grid(half)
-            f = np.fft.rfftfreq(size, dt)
-            spectrum = froya_spectrum(f, speed, self.height_m)
+            f = np.fft.rfftfreq(_fir_grid(half), dt)[:, None]
             pairs = np.argwhere(self.path & (self.gap[None, :] > 0.0))
-            transforms = np.empty((f.size, len(pairs)))
-            for i, (k, m) in enumerate(pairs):
-                # white noise of unit variance has the one-sided spectrum 2 dt
-                innovation = np.sqrt(spectrum * -np.expm1(
-                    -2.0 * self.decay * f * self.gap[m] / speed) / (2.0 * dt))
-                gain = davenport_coherency(f, self.separation[k, m], speed, self.decay) * \
-                    innovation
-                taps = zero_phase_filter(gain, half, taper=True)
-                laid = np.zeros(size)
-                laid[np.arange(-half, half + 1) % size] = taps
-                transforms[:, i] = np.fft.rfft(laid).real   # real: the taps are even
-            self._rests = {key: (half, size, pairs, transforms)}   # the newest design only
-        return self._rests[key]
+            k, m = pairs.T
+            innovation = np.sqrt(froya_spectrum(f, speed, self.height_m) * -np.expm1(
+                -2.0 * self.decay * f * self.gap[m] / speed) / (2.0 * dt))
+            gains = davenport_coherency(f, self.separation[k, m], speed, self.decay) * innovation
+            # The blocks' grid: a block of 2 K_r noise samples and its output's ±K_r.
+            size = 1 << int(np.ceil(np.log2(4 * half + 1)))
+            laid = np.zeros((size, len(pairs)))
+            laid[np.arange(-half, half + 1) % size] = zero_phase_filter(gains, half, taper=True)
+            transforms = np.fft.rfft(laid, axis=0).real   # real: the taps are even
+            self._rest = (key, half, size, pairs, transforms)
+        return self._rest[1:]
 
     def _remainder(self, key, sample):
-        """The remainder (P,) at ``sample``: noise blocks drawn and filtered until it is
-        complete (no later block reaches it)."""
-        half, size, pairs, transforms = self._rest_filters(key)
-        points = self.gap.size
-        if self.noise_next is None:
-            self.noise_next = -half   # stationary from sample 0
-        while self.noise_next - half <= sample:
+        """The remainder (P,) at ``sample``: noise blocks drawn and filtered (FFT,
+        overlap-add) until it is complete (no later block reaches it)."""
+        while sample >= self.noise_next - self.rest_half:
+            half, size, pairs, transforms = self._rest_filters(key)
+            if self.noise_next == self.rest_start == 0:
+                self.noise_next = self.rest_start = -half   # stationary from sample 0
             block = 2 * half   # short, so that each block's design is of the U of its time
-            noise = np.zeros((size, points))
-            noise[half:half + block] = self.rng.standard_normal((block, points))
+            noise = np.zeros((size, self.gap.size))
+            noise[half:half + block] = self.rng.standard_normal((block, self.gap.size))
             spectra = np.fft.rfft(noise, axis=0)
-            mixed = np.zeros((spectra.shape[0], points), dtype=complex)
+            mixed = np.zeros_like(spectra)
             for i, (k, m) in enumerate(pairs):
                 mixed[:, k] += transforms[:, i] * spectra[:, m]
-            out = np.fft.irfft(mixed, size, axis=0)   # samples noise_next - half on
-            first = self.noise_next - half
-            end = first + size
-            if end > self.rest_start + self.rest.shape[0]:
-                grown = np.zeros((end - self.rest_start, points))
-                grown[:self.rest.shape[0]] = self.rest
-                self.rest = grown
-            skip = max(self.rest_start - first, 0)   # already used (a design of another K_r)
-            self.rest[first + skip - self.rest_start:end - self.rest_start] += out[skip:]
+            first = self.noise_next - half   # the first sample of this block's output
+            keep = self.rest[max(sample - self.rest_start, 0):]   # the samples yet to use
+            start = max(sample, self.rest_start)
+            span = block + 2 * half   # the block's output reaches no further
+            rest = np.zeros((max(first + span, start + keep.shape[0]) - start, self.gap.size))
+            rest[:keep.shape[0]] = keep
+            skip = max(start - first, 0)   # already used (under a design of another K_r)
+            rest[first + skip - start:first + span - start] += \
+                np.fft.irfft(mixed, size, axis=0)[skip:span]
+            self.rest, self.rest_start = rest, start
             self.noise_next += block
-        used = sample - self.rest_start
-        value = self.rest[used].copy()
-        self.rest, self.rest_start = self.rest[used + 1:], sample + 1
-        return value
+            self.rest_half = half
+        return self.rest[sample - self.rest_start]
 
     def field(self, stamp_s, velocity):
         """(velocity (3,), factors (P,)) for the row at ``stamp_s`` (s) of the measured
         ``velocity`` (m/s): the measured velocity ``latency_s`` before and the factors on it
         at the points, each point's speed over the measured one."""
-        velocity = np.asarray(velocity, dtype=float)
-        speed = float(np.linalg.norm(velocity))
+        velocity = np.array(velocity, dtype=float)
+        speed = math.sqrt(velocity @ velocity)
         if self.mean_speed is None:
             self.mean_speed, self.last_stamp = speed, stamp_s
             self.history = np.tile(np.concatenate([[speed], velocity]), (2, 1))
@@ -272,12 +267,11 @@ class PointWindSpread:
         dt = self.interval
         # The mean of all rows so far until the exponential mean has its memory.
         self.elapsed += dt
-        weight = max(1.0 - np.exp(-dt / self.mean_time_s), dt / self.elapsed)
+        weight = max(-math.expm1(-dt / self.mean_time_s), dt / self.elapsed)
         self.mean_speed += weight * (speed - self.mean_speed)
         key = self._key(self.mean_speed, dt)
         half, gains = self._mean_filters(key)
-        self._push(np.concatenate([[speed], velocity]), gains.shape[1])
-        window = self.history[self.cursor:self.cursor + gains.shape[1]]
+        window = self._push(speed, velocity, gains.shape[1])
         speeds = _filter_step(gains, window[:, 0]) + self._remainder(key, self.rows)
         self.rows += 1
         delayed = window[half]
@@ -285,16 +279,20 @@ class PointWindSpread:
             return delayed[1:].copy(), np.ones(self.gap.size)
         return delayed[1:].copy(), speeds / delayed[0]
 
-    def _push(self, row, taps):
-        """Put ``row`` newest into the doubled ring buffer, grown to at least ``taps`` rows
-        (the older end padded with the oldest row: the wind before the record)."""
+    def _push(self, speed, velocity, taps):
+        """Put the row newest into the doubled ring buffer, grown to at least ``taps`` rows
+        (the older end padded with the oldest row: the wind before the record); the window
+        (taps, 4) of the newest rows, newest first."""
         capacity = self.history.shape[0] // 2
         if taps > capacity:
             ordered = self.history[self.cursor:self.cursor + capacity]
             grown = np.vstack([ordered, np.repeat(ordered[-1:], taps - capacity, axis=0)])
             self.history, self.cursor, capacity = np.vstack([grown, grown]), 0, taps
         self.cursor = (self.cursor - 1) % capacity
-        self.history[self.cursor] = self.history[self.cursor + capacity] = row
+        row = self.history[self.cursor]
+        row[0], row[1:] = speed, velocity
+        self.history[self.cursor + capacity] = row
+        return self.history[self.cursor:self.cursor + taps]
 
 
 @numba.njit(cache=True)
