@@ -136,18 +136,19 @@ class PointWindSpread:
     sensor: each point's is its neighbour's towards the sensor through the zero-phase gain
     γ(gap) plus an innovation of spectrum S (1 - γ(gap)²). It is built as the sum, over the
     points m between a point k and the sensor (k included), of white noise through the one
-    zero-phase filter γ(Δ_km) √(S (1 - γ(gap_m)²)) (±``memory_s``, Hann-tapered, DC gain 0), so that the
-    truncations do not add up along the chain. The noise is seeded and ours, so it is drawn
-    ahead and filtered in blocks (FFT, overlap-add): only the sensor series limits the
-    latency.
+    zero-phase filter γ(Δ_km) √(S (1 - γ(gap_m)²)) (±``memory_s``, Hann-tapered, DC gain 0),
+    so that the truncations do not add up along the chain. The noise is seeded and ours, so
+    it is drawn ahead and filtered in blocks (FFT, overlap-add): only the sensor series
+    limits the latency.
 
     The mean speed U is the measured speed's exponential mean over ``mean_time_s`` (s), the
     plain mean of the rows so far while they span less. Rows are taken at the interval
     between them (taken as regular; a row at the previous one's stamp at the interval
-    before); the filters are designed for U in steps of ``speed_step_m_s`` (redesigned when U
-    is more than a step from the design's) and that interval to 1 ms. Before ``latency_s`` of rows the wind before the record is taken as the first
-    row's (the first row itself acts uniformly: no interval yet). Deterministic in the
-    stream of rows: the same rows give the same field whatever the calls they come in.
+    before); the filters are designed for U in steps of ``speed_step_m_s`` (redesigned when
+    U is more than a step from the design's) and that interval to 1 ms. During the first
+    ``latency_s`` of rows the wind before the record is taken as the first row's (the first
+    row itself acts uniformly: no interval yet). Deterministic in the stream of rows: the
+    same rows give the same field whatever the calls they come in.
     """
 
     def __init__(self, positions_m, sensor_m=0.0, seed=0, latency_s=20.0,
@@ -197,14 +198,16 @@ class PointWindSpread:
             f = np.fft.rfftfreq(_fir_grid(half), dt)
             gains = zero_phase_filter(davenport_coherency(
                 f[:, None], self.distance[None], speed, self.decay), half).T.copy()
-            gains[self.distance == 0.0] = np.arange(2 * half + 1) == half   # the measured series
+            # The sensor's points: the measured series itself.
+            gains[self.distance == 0.0] = np.arange(2 * half + 1) == half
             self._means[key] = (half, gains)
         return self._means[key]
 
     def _rest_filters(self, key):
         """(half taps K_r, block grid N, pairs (k, m), their zero-phase filters' transforms on
-        the N grid (N // 2 + 1, pairs)): γ(Δ_km) √(S (1 - γ(gap_m)²) / (2 dt)) for m on k's path,
-        on unit white noise (whose one-sided spectrum is 2 dt). The newest design only."""
+        the N grid (N // 2 + 1, pairs)): γ(Δ_km) √(S (1 - γ(gap_m)²) / (2 dt)) for m on k's
+        path, on unit white noise (whose one-sided spectrum is 2 dt). The newest design
+        only."""
         if self._rest is None or self._rest[0] != key:
             speed, dt = self._design(key)
             half = max(int(round(self.memory_s / dt)), 1)

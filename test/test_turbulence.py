@@ -214,3 +214,22 @@ def test_tapered_filter_has_the_gain():
     response = np.abs(np.fft.rfft(taps, f.size * 2 - 2))
     m = f >= 0.03
     assert np.max(np.abs(response[m] ** 2 - gain[m] ** 2) / spectrum[m]) < 5e-4
+
+
+@pytest.mark.slow
+def test_spread_generalised_force_spectrum(spread):
+    """What a mode feels: the spectrum of Σ w_j u_j (w = 1, the uniform drag; w = y, its
+    moment about the hinge) against S Σ_jk w_j w_k γ(Δ_jk), the co-spectra summed. The causal
+    filters' phase put this 30 to 50 % low (docs/VALIDATION.md §6.3)."""
+    _, _, speeds = spread
+    separation = np.abs(POSITIONS[:, None] - POSITIONS[None, :])
+    for weights in (np.ones(POSITIONS.size), POSITIONS):
+        f, P = scipy.signal.welch((speeds - speeds.mean(0)) @ weights, fs=1 / SPREAD_DT,
+                                  nperseg=1024)
+        coherency = turbulence.davenport_coherency(f[:, None, None], separation[None],
+                                                   MEAN_SPEED)
+        target = turbulence.froya_spectrum(f, MEAN_SPEED) * \
+            np.einsum('j,fjk,k->f', weights, coherency, weights)
+        for lo, hi, bound, _, _ in SPREAD_BANDS:
+            m = _band(f, lo, hi)
+            assert abs(np.mean(P[m] / target[m]) - 1.0) < bound, (lo, hi)

@@ -6,7 +6,9 @@ import pytest
 
 from g25_dynamics import cases, inputs, kernel
 from g25_dynamics.simulator import Simulator, SimulatorConfig
+from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io.params_file import load_params
+from g25_monitor.commands.simulate import damage_parts
 
 PARAMS = load_params()
 QUADRATIC = SimulatorConfig(wind_drag='quadratic')
@@ -92,3 +94,22 @@ def test_turbulent_case_is_stationary_about_the_steady_wind():
     sigma = turbulent['base_stress_x_pa']
     assert np.std(steady['base_stress_x_pa']) < 1e-3 * np.std(sigma)
     assert abs(np.mean(sigma) - steady['base_stress_x_pa'][-1]) < 0.5 * np.std(sigma)
+
+
+@pytest.mark.slow
+def test_spread_hinge_wind_loads_the_boom_as_the_field_does():
+    """``wind-turbulent`` (seed 12, 600 s) with its hinge point's series as the measured wind,
+    spread, against the generated field itself: σx std, tip twist std and the B1 damage
+    within the scatter between seeds (docs/VALIDATION.md §6.3: over the seeds measured the
+    spread's ratio to the field's ran 0.93 to 1.11, 0.86 to 1.33 and 0.57 to 2.4; the
+    causal filters gave 0.88, 0.53 and 0.34)."""
+    pose = {'luff': 0.0, 'slew': 0.0, 'telescope': 25.0}
+    field = cases.turbulent_wind(PARAMS, pose)
+    curve = parse_sn_curve('B1')
+    runs = [cases.run_scenario(PARAMS, case) for case in (field, cases.measured_at_hinge(field))]
+    generated, spread = ({'sigma': np.std(r['base_stress_x_pa']),
+                          'twist': np.std(r['tip_torsion_rad']),
+                          'damage': damage_parts(r, curve)['damage']} for r in runs)
+    assert 0.85 < spread['sigma'] / generated['sigma'] < 1.15
+    assert 0.7 < spread['twist'] / generated['twist'] < 1.4
+    assert 0.4 < spread['damage'] / generated['damage'] < 2.5
