@@ -31,9 +31,10 @@
     max_wind_m_s: 80.0  # [1, 200] wind normal to the boom above this damps as at this speed (its drag load stays exact) (m/s)
     wind_drag: 'linear'  # 'linear' (eq. 2.9, with aerodynamic damping) or 'quadratic' (eq. 2.8, per node)
     angular_acceleration_cutoff_hz: 2.0  # [0.01, 50] low-pass cut-off of the deck angular acceleration differentiated from the gyro (Hz)
-    wind_spread: false  # spread the measured wind over the boom as a turbulent field conditioned on it (Frøya spectrum, Davenport coherence; not yet for use: its co-spectrum is low); false: uniform
+    wind_spread: false  # spread the measured wind over the boom as a turbulent field conditioned on it (Frøya spectrum, Davenport coherence), acting wind_spread_latency_s late; false: uniform, at once
     wind_sensor_m: 0.0  # [0, 100] distance of the wind sensor from the hinge along the boom, where the spread field is the measured wind (m)
     wind_spread_seed: 0  # [0, 2147483647] seed of the spread field's noise
+    wind_spread_latency_s: 20.0  # [5, 120] the spread wind acts this much stamp time late: the field conditioned on the measurement that long after (s)
     deck_stale_s: 0.5  # [0.01, 3600] deck motion older than this (s, wall time) raises a diagnostics warning
     joint_stale_s: 2.0  # [0.01, 86400] joint commands older than this (s, wall time), or none yet, raise a diagnostics warning
     diagnostics_period_s: 1.0  # [0.1, 60] period of /diagnostics (s, wall time)
