@@ -179,14 +179,15 @@ class PointWindSpread:
 
     def _key(self, mean_speed, dt):
         """The design's (speed step, interval in ms): the speed step kept until U is more than
-        a step from it (a hysteresis: a U at a step's boundary would switch the filters at
-        every row, and the switching is itself a fluctuation)."""
+        a step from it (a hysteresis, so that a U at a step's boundary does not redesign the
+        filters at every row)."""
         level = self.speed_level
         if level is None or abs(mean_speed - level * self.speed_step) > self.speed_step:
             self.speed_level = level = round(mean_speed / self.speed_step)
         return level, round(dt * 1e3)
 
     def _design(self, key):
+        """The design's mean speed (m/s, at least one step) and row interval (s)."""
         speed, dt = max(key[0] * self.speed_step, self.speed_step), max(key[1], 1) * 1e-3
         return speed, dt
 
