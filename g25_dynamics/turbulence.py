@@ -212,14 +212,16 @@ class PointWindSpread:
         if self._rest is None or self._rest[0] != key:
             speed, dt = self._design(key)
             half = max(int(round(self.memory_s / dt)), 1)
-            f = np.fft.rfftfreq(_fir_grid(half), dt)[:, None]
+            # The blocks' grid: a block of 2 K_r noise samples and its output's ±K_r. It is
+            # the design's too: the Hann-tapered filters' gains came out the same to 1e-5 of
+            # S as on a grid four times finer.
+            size = 1 << int(np.ceil(np.log2(4 * half + 1)))
+            f = np.fft.rfftfreq(size, dt)[:, None]
             pairs = np.argwhere(self.path & (self.gap[None, :] > 0.0))
             k, m = pairs.T
             innovation = np.sqrt(froya_spectrum(f, speed, self.height_m) * -np.expm1(
                 -2.0 * self.decay * f * self.gap[m] / speed) / (2.0 * dt))
             gains = davenport_coherency(f, self.separation[k, m], speed, self.decay) * innovation
-            # The blocks' grid: a block of 2 K_r noise samples and its output's ±K_r.
-            size = 1 << int(np.ceil(np.log2(4 * half + 1)))
             laid = np.zeros((size, len(pairs)))
             laid[np.arange(-half, half + 1) % size] = zero_phase_filter(gains, half, taper=True)
             transforms = np.fft.rfft(laid, axis=0).real   # real: the taps are even

@@ -100,9 +100,9 @@ def test_turbulent_case_is_stationary_about_the_steady_wind():
 def test_spread_hinge_wind_loads_the_boom_as_the_field_does():
     """``wind-turbulent`` (seed 12, 600 s) with its hinge point's series as the measured wind,
     spread, against the generated field itself: σx std, tip twist std and the B1 damage
-    within the scatter between seeds (docs/VALIDATION.md §6.3: over the seeds measured the
-    spread's ratio to the field's ran 0.93 to 1.11, 0.86 to 1.33 and 0.57 to 2.4; the
-    causal filters gave 0.88, 0.53 and 0.34)."""
+    within the scatter between seeds (docs/VALIDATION.md §6.3: over 10 seeds the spread's
+    ratio to the field's ran 0.93 to 1.11, 0.77 to 1.33 and 0.57 to 2.4, 0.93, 0.86 and 0.57
+    for seed 12; the causal filters gave 0.88, 0.53 and 0.34)."""
     pose = {'luff': 0.0, 'slew': 0.0, 'telescope': 25.0}
     field = cases.turbulent_wind(PARAMS, pose)
     curve = parse_sn_curve('B1')
