@@ -220,7 +220,7 @@ def test_tapered_filter_has_the_gain():
 def test_spread_generalised_force_spectrum(spread):
     """What a mode feels: the spectrum of Σ w_j u_j (w = 1, the uniform drag; w = y, its
     moment about the hinge) against S Σ_jk w_j w_k γ(Δ_jk), the co-spectra summed. The causal
-    filters' phase put this 30 to 50 % low (docs/VALIDATION.md §6.3)."""
+    filters' phase put this 13 to 68 % low at 0.03 to 2 Hz (docs/VALIDATION.md §6.3)."""
     _, _, speeds = spread
     separation = np.abs(POSITIONS[:, None] - POSITIONS[None, :])
     for weights in (np.ones(POSITIONS.size), POSITIONS):
