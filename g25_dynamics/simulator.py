@@ -69,9 +69,10 @@ class SimulatorConfig:
     Frøya spectrum), the measured series at ``wind_sensor_m`` (m from the hinge along the
     boom), the rest from seeded noise (``wind_spread_seed``); off, the measured wind acts
     uniformly along the boom. The field acts per node with ``wind_drag='quadratic'``; with
-    'linear' only its mean over the boom does. Its causal filters keep the coherence's
-    magnitude but not its phase: the co-spectrum, and the response, come out low
-    (docs/VALIDATION.md §6.3).
+    'linear' only its mean over the boom does;
+    wind_spread_latency_s: the spread wind acts this late (s): the field at a row is the one
+    conditioned on the measurement up to this long after it (zero-phase filters, so that the
+    co-spectrum is Davenport's; docs/VALIDATION.md §6.3).
     """
 
     time_step_s: float = 0.0025
@@ -91,6 +92,7 @@ class SimulatorConfig:
     wind_spread: bool = False
     wind_sensor_m: float = 0.0
     wind_spread_seed: int = 0
+    wind_spread_latency_s: float = 20.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,7 +236,8 @@ class Simulator:
         self._pending = None
         self._tables_key, self._entry = None, None
         self._spread = turbulence.PointWindSpread(
-            self.wind_points_m, config.wind_sensor_m, config.wind_spread_seed) \
+            self.wind_points_m, config.wind_sensor_m, config.wind_spread_seed,
+            config.wind_spread_latency_s) \
             if config.wind_spread else None
         kernel.respond(self.state, self.options, *self._tables(), *self._loads)
         # The compiled loop looked up now (compiled, or loaded from numba's cache, once per
@@ -496,8 +499,7 @@ class Simulator:
             return rows
         rows = rows.copy()
         for i in spread:
-            factors = self._spread.factors(float(stamps[i]), rows[i, :3])
-            rows[i] = inputs.wind_field_row(rows[i, :3], factors)
+            rows[i] = inputs.wind_field_row(*self._spread.field(float(stamps[i]), rows[i, :3]))
         return rows
 
     def advance(self, stamp_s):
