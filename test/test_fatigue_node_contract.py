@@ -8,10 +8,12 @@ import hashlib
 import json
 import math
 from pathlib import Path
+import re
 import subprocess
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Vector3, Vector3Stamped
 import pytest
 from std_srvs.srv import Trigger
@@ -327,3 +329,30 @@ def test_life_is_zero_once_exhausted_never_negative(ros_env, tmp_path):
         assert stop(node) == 0
         rig.close()
     assert load_state(tmp_path / 'state.json', parse_sn_curve('m=3,log_a=8')).governing_damage > 1
+
+
+def test_base_stress_lost_on_the_way_is_counted_and_warned(ros_env, tmp_path):
+    """A node that falls behind its inputs loses the oldest samples of its full queue, reliable
+    ones too (seen live at load 6 to 9: 26,398 of 35,500 base-stress samples taken): their
+    cycles are missing from the damage. Inferred from the stamps on the 100 Hz grid (every
+    tenth sample from the fortieth on left out here: 26), counted, and a WARN."""
+    parameters = {**FAST, 'state_path': str(tmp_path / 'state.json'), 'log_enabled': False}
+    times, sigma = alternating(0.0, 3.0)
+    kept = [k for k in range(len(times)) if k < 40 or k % 10 != 5]
+    rig = Rig('dropped_harness')
+    node = start_fatigue(ros_env, parameters)
+    try:
+        rig.publish([times[k] for k in kept], [sigma[k] for k in kept])
+
+        def counted(status):
+            values = {kv.key: kv.value for kv in status.values}
+            return values.get(f'{contract.BASE_STRESS.name} inferred dropped') == '26'
+        rig.wait_status(counted, 'the 26 lost samples in /diagnostics')
+        # Each diagnostics window WARNs the samples lost in it.
+        warned = [re.search(r'(\d+) base-stress samples lost on the way', s.message)
+                  for s in rig.harness.statuses(rig.node_name)
+                  if s.level == DiagnosticStatus.WARN]
+        assert sum(int(m.group(1)) for m in warned if m) == 26
+    finally:
+        assert stop(node) == 0
+        rig.close()

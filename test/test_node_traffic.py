@@ -209,7 +209,7 @@ def test_a_burst_of_5000_deck_samples_is_accounted_for_to_the_sample(ros_env, tm
     sent after the burst (the samples lost at the end of a burst show only in the interval to
     the next one). Nothing published is NaN or inf, the node stays up and exits 0.
 
-    The loss is inferred from the stamps (``simulator_node.SampleGaps``). With the period
+    The loss is inferred from the stamps (``sample_gaps.SampleGaps``). With the period
     the median of the intervals a burst (most intervals several periods, their median 10)
     gave 267 received + 316 inferred of 5,002; with the stamp grid fitted from a record's
     first intervals, the first one never counted and set the period: 241 + 1,307 of 5,001

@@ -4,7 +4,7 @@ stamps whose lost samples are known: a 200 Hz IMU with the sampling-time jitter 
 import numpy as np
 import pytest
 
-from g25_monitor.nodes.simulator_node import SampleGaps
+from g25_monitor.nodes.sample_gaps import SampleGaps
 
 PERIOD_NS = 5_000_000
 

@@ -60,6 +60,7 @@ from g25_io import contract
 from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
                                      run, stamp_ns)
 from g25_monitor.nodes.recorder import Recorder
+from g25_monitor.nodes.sample_gaps import SampleGaps
 
 STRESS_KIND = np.array([inputs.STRESS])
 NO_JOINTS = np.zeros(3)
@@ -226,6 +227,8 @@ class FatigueNode(Node):
         self.pending = []
         """Base-stress samples ``(stamp_s, sigma_x_pa, sigma_z_pa, stamp)`` not yet pushed."""
         self.ignored = 0
+        self.stress_gaps = SampleGaps()
+        self._dropped_reported = 0
         self.checkpoints = 0
         self.damage_pub = self.create_publisher(Float64, contract.DAMAGE.name,
                                                 qos_profile(contract.DAMAGE.qos))
@@ -338,6 +341,7 @@ class FatigueNode(Node):
         # ROS time 0 is no clock yet (sim time before the first /clock): no future check.
         clock = self.get_clock().now().nanoseconds
         latest = np.array([clock + int(self.p['max_future_s'] * 1e9)]) if clock else None
+        previous = int(self.last_ns[inputs.STRESS])
         inputs.admit(STRESS_KIND, np.array([stamp]), row[None], self.last_ns, NO_JOINTS,
                      NO_JOINTS, codes, columns, latest)
         if codes[0]:
@@ -349,6 +353,8 @@ class FatigueNode(Node):
                                       throttle_duration_sec=self.p['reject_log_period_s'])
             return
         stats.last_stamp = msg.header.stamp
+        # Lost on the way (a full queue: the node fell behind): their cycles are not counted.
+        self.stress_gaps.add(stamp, not 0 < stamp - previous <= self.p['max_gap_s'] * 1e9)
         stamp_s = stamp * 1e-9
         self.pending.append((stamp_s, row[0], row[1]))
         if (len(self.pending) >= BATCH_SAMPLES
@@ -430,6 +436,12 @@ class FatigueNode(Node):
             problems.append(f'base stress stale ({now - self.stats.last_receipt:.1f} s)')
         if self.stats.window_rejected:
             problems.append(f'{self.stats.window_rejected} samples refused')
+        dropped = self.stress_gaps.dropped
+        if dropped > self._dropped_reported:
+            problems.append(f'{dropped - self._dropped_reported} base-stress samples lost on '
+                            'the way (inferred from their stamps; the node falls behind?): '
+                            'the damage of their cycles is not counted')
+        self._dropped_reported = dropped
         if self.errors > self._reported_errors:
             problems.append(f'{self.errors - self._reported_errors} callback errors, the last: '
                             f'{self.last_error}')
@@ -440,6 +452,7 @@ class FatigueNode(Node):
         values = self.stats.values(contract.BASE_STRESS.name, window, now)
         values += [(f'{contract.BASE_STRESS.name} publishers matched',
                     str(self.stress_sub.get_publisher_count())),
+                   (f'{contract.BASE_STRESS.name} inferred dropped', str(dropped)),
                    ('ignored (state refused)', str(self.ignored)),
                    ('callback errors', str(self.errors)),
                    ('state_path', str(self.state_path)),
