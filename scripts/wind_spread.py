@@ -5,7 +5,7 @@ a measured wind and spread (``SimulatorConfig.wind_spread``, sensor at the hinge
 same series applied uniformly; B1 damage of the governing hot spot in the record, σx std
 and max |σx| at the base, tip twist std (docs/VALIDATION.md §6.3).
 
-Usage: python bench/wind_spread.py [--seeds 12 13 14 15] [--duration 600] [--uniform]
+Usage: python scripts/wind_spread.py [--seeds 12 13 14 15] [--duration 600] [--uniform]
 """
 import argparse
 
