@@ -14,7 +14,7 @@
     wind_y_m_s: 0.0  # [-60, 60] constant wind in deck y (m/s) until a wind message arrives
     wind_z_m_s: 0.0  # [-60, 60] constant wind in deck z (m/s) until a wind message arrives
     reorder_window_s: 0.2  # [0, 10] deck samples wait this much stamp time for late joint commands and wind, so that those apply in stamp order (s); outputs come that much later
-    max_reorder_window_s: 10.0  # [0, 60] the reorder window grows by how late an input came that arrived after later deck samples, up to this (s): a node that falls behind gets each topic as late as its queue is deep
+    max_reorder_window_s: 10.0  # [0, 60] after an input that arrived behind later deck samples the reorder window grows to reorder_window_s plus its lag, up to this (s): a node that falls behind gets each topic as late as its queue is deep
     max_future_s: 5.0  # [0.01, 86400] an input stamped more than this after the node clock (ROS time, s) is refused as stamp_future
     max_gap_s: 5.0  # [0.01, 3600] a longer interval between deck samples (stamp time, s) ends a record: the dynamics restart at the pose and in the motion commanded
     output_rate_hz: 0.0  # [0, 1000] rate of tip deflection and base stress in stamp time (Hz); 0: one output per deck sample

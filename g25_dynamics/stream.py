@@ -16,10 +16,9 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    window still apply in stamp order; one that arrives after the deck has passed its stamp is
    applied before the next deck sample and counted ``late``, and the window then grows to
    ``reorder_window_s`` plus its lag behind the newest stamp, up to ``max_reorder_window_s``,
-   so that inputs lagging as that one did
-   apply in stamp order from then on (a node that falls behind takes a topic's oldest queued
-   sample: each topic then lags by its queue's depth, seconds for a 20 Hz topic against
-   half a second for the deck).
+   so that inputs lagging as that one did apply in stamp order from then on (a node that
+   falls behind takes a topic's oldest queued sample: each topic then lags by its queue's
+   depth, seconds for a 20 Hz topic against half a second for the deck).
 3. *Records*: a deck sample more than ``max_gap_s`` after the previous accepted one starts a
    new record, as does the first: the dynamics restart from the static equilibrium at the
    pose commanded so far (the joints at their targets, the wind and efforts in force, the
@@ -73,8 +72,9 @@ class GangwayStream:
         A deck sample waits for an input stamped this much later before it is applied (s).
     max_reorder_window_s : float, optional
         After a push that applied an input late, the window grows to ``reorder_window_s``
-        plus its lag behind the newest stamp at its arrival, up to this (s); default ``reorder_window_s`` (a fixed window). A batch grows it once, after
-        it: pushed one at a time (the node), the window follows each late arrival.
+        plus its lag behind the newest stamp at its arrival, up to this (s); default
+        ``reorder_window_s`` (a fixed window). A batch grows it once, after it: pushed one
+        at a time (the node), the window follows each late arrival.
     """
 
     def __init__(self, params, config, initial_joints, constant_wind=(0.0, 0.0, 0.0),
@@ -235,8 +235,8 @@ class GangwayStream:
             if applied.any():
                 deck_start[np.flatnonzero(applied)[0]] = True
             self.unposed += int(np.count_nonzero(unposed))
-        self._waiting = (deck_ns[~applied & ~unposed], deck_rows[~applied & ~unposed],
-                         deck_start[~applied & ~unposed])
+        wait = ~applied & ~unposed
+        self._waiting = (deck_ns[wait], deck_rows[wait], deck_start[wait])
         if n:
             self.newest_ns = max(self.newest_ns, int(newest[-1]))
         run_ns, run_due = deck_ns[applied], due[applied]

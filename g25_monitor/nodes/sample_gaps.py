@@ -43,10 +43,10 @@ def young_grid_indices(stamps_ns):
 
 
 class SampleGaps:
-    """Deck samples lost on the way (DDS drops a best-effort sample when a queue is full),
+    """Samples of one input lost on the way (DDS drops a sample when a queue is full),
     inferred from the stamps of one record.
 
-    An IMU samples on its own clock's grid and its stamps jitter about it. The grid period
+    An IMU (and the simulator, one output per deck sample) samples on its own clock's grid and its stamps jitter about it. The grid period
     is the span of the last ``window`` samples over the grid steps between them (jitter
     enters only through the two ends); the grid point of the last sample is the mean, over
     the last ``phase_samples``, of their stamps moved along the grid to it, so that its own
@@ -69,7 +69,7 @@ class SampleGaps:
         """(stamp ns, grid index) of the last samples of the record, oldest first."""
 
     def add(self, stamp_ns, new_record):
-        """Count the deck sample stamped ``stamp_ns`` (int ns); ``new_record``: it begins one
+        """Count the sample stamped ``stamp_ns`` (int ns); ``new_record``: it begins one
         (the intervals across a record start are gaps, which the stream rule counts)."""
         if new_record:
             self.samples.clear()

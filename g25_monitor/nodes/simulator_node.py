@@ -62,9 +62,10 @@ PARAMETERS = {
     'reorder_window_s': (0.2, 'deck samples wait this much stamp time for late joint commands '
                          'and wind, so that those apply in stamp order (s); outputs come that '
                          'much later', (0.0, 10.0)),
-    'max_reorder_window_s': (10.0, 'the reorder window grows by how late an input came that '
-                             'arrived after later deck samples, up to this (s): a node that '
-                             'falls behind gets each topic as late as its queue is deep',
+    'max_reorder_window_s': (10.0, 'after an input that arrived behind later deck samples the '
+                             'reorder window grows to reorder_window_s plus its lag, up to this '
+                             '(s): a node that falls behind gets each topic as late as its queue '
+                             'is deep',
                              (0.0, 60.0)),
     'max_future_s': (5.0, 'an input stamped more than this after the node clock (ROS time, s) '
                      'is refused as stamp_future', (0.01, 86400.0)),
