@@ -66,6 +66,8 @@ joints:
   slew_rate_rad_s: 0.17453             # [thesis 4.4.2] 10 deg/s
   slew_torque_n_m: 3.18e+5             # [thesis 4.4.2]
   telescope_acceleration_m_s2: 0.5     # [assumed] T-boom winch: 1 m/s reached in 2 s
+  drive_bandwidth_hz: 1.0              # [assumed] natural frequency of each kinematic drive's position
+                                       #   servo, critically damped; not in the thesis (docs/VALIDATION.md 7)
 mesh:
   elements: 30                         # total beam elements, spread over the three segments by length
 overlap:                               # the wheel interfaces at both overlap ends (the T-boom's root

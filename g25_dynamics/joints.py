@@ -1,10 +1,14 @@
 """The gangway joints (luff, slew, telescope) as the drives move them.
 
-A commanded position is a target: each drive moves towards it on the time-optimal
-trapezoidal profile its rate limit and its acceleration allow (luff 2.2 deg/s, slew 10 deg/s,
-telescope 1 m/s; thesis 4.4). The luff and slew accelerations follow from the drive torque and
-the rotating inertia, T / I (eq. 4.30, 4.33), the same bang-coast-bang motion as the thesis's
-torque profiles. The accelerations are what loads the structure.
+Each kinematic drive is a position servo: a position loop around a velocity loop, critically
+damped at its natural frequency (``joints.drive_bandwidth_hz``), under the rate limit and the
+acceleration its drive allows (luff 2.2 deg/s, slew 10 deg/s, telescope 1 m/s; thesis 4.4;
+the luff and slew accelerations from the drive torque beyond the dead-weight moment on the
+rotating inertia, eq. 4.30, 4.33). Its reference is the latest command. A single target is
+reached as the limits allow; a stream of commands (a staircase sampling one trajectory) is
+followed smoothly, the servo filtering out the staircase. The accelerations are what loads
+the structure. The thesis moves joints from rest to rest only (bang-coast-bang); how a drive
+follows a command stream it leaves open (docs/VALIDATION.md §7).
 """
 import math
 
@@ -12,42 +16,99 @@ import numba
 
 JOINT_NAMES = ('luff', 'slew', 'telescope')
 
+BRAKING_SHARE = 0.5
+"""Share of the acceleration limit the position loop plans to brake with: the velocity loop
+needs the rest to follow it, so that a move stops on its target without passing it."""
+
 
 @numba.njit(cache=True)
-def drive_step(position, velocity, target, rate, max_acceleration, dt):
-    """One step ``dt`` (s) of a drive towards ``target``: returns (position, velocity, acceleration).
+def drive_step(position, velocity, target, rate, max_acceleration, bandwidth, dt):
+    """One step ``dt`` (s) of a drive towards ``target``: returns (position, velocity,
+    acceleration).
 
-    Units are those of the joint (rad or m, per s, per s^2). The drive accelerates at most at
-    ``max_acceleration`` up to ``rate``, brakes so as to stop on the target, and lands on it
-    when the target is within one step of rest or the discrete profile would pass it.
+    Units are those of the joint (rad or m, per s, per s^2); ``bandwidth`` is the servo's
+    natural frequency w (rad/s). A position loop of gain w / 2 asks a velocity loop of gain
+    2 w for a speed: a critically damped second order system, x / r = w^2 / (s + w)^2, while
+    no limit acts. The speed asked is at most ``rate`` and at most the speed from which
+    braking at ``BRAKING_SHARE`` of the limit still stops on the target (the discrete braking
+    curve u^2 / (2a') + u dt / 2 <= e - (u_0 + u) dt / 2, e the error, u_0 the velocity
+    towards the target); the acceleration is at most ``max_acceleration`` (what the drive
+    can give), and the position follows the velocity by the trapezoidal rule.
     """
     error = target - position
-    if abs(error) <= 0.5 * max_acceleration * dt * dt and abs(velocity) <= max_acceleration * dt:
-        return target, 0.0, -velocity / dt
-    wanted = math.copysign(min(rate, math.sqrt(2.0 * max_acceleration * abs(error))), error)
-    change = min(max(wanted - velocity, -max_acceleration * dt), max_acceleration * dt)
-    new_velocity = velocity + change
-    new_position = position + 0.5 * (velocity + new_velocity) * dt
-    if (target - new_position) * error < 0:
-        return target, 0.0, -velocity / dt
-    return new_position, new_velocity, change / dt
+    towards = math.copysign(1.0, error)
+    braking = BRAKING_SHARE * max_acceleration
+    reach = abs(error) - 0.5 * towards * velocity * dt
+    # u = a' (-dt + sqrt(dt^2 + 2 reach / a')), written so that a' = 0 gives 0.
+    stopping = 0.0
+    if reach > 0.0 and braking > 0.0:
+        stopping = 2.0 * reach / (dt + math.sqrt(dt * dt + 2.0 * reach / braking))
+    speed = towards * min(0.5 * bandwidth * abs(error), stopping, rate)
+    acceleration = min(max(2.0 * bandwidth * (speed - velocity), -max_acceleration),
+                       max_acceleration)
+    new_velocity = velocity + acceleration * dt
+    return position + 0.5 * (velocity + new_velocity) * dt, new_velocity, acceleration
 
 
-def tracking_state(target, rate, interval_s, rate_limit, max_acceleration):
-    """Steady motion of a drive (:func:`drive_step`) that follows commands moving at ``rate``
-    (rad/s or m/s), issued ``interval_s`` (s) apart, as the latest one, ``target``, applies:
-    returns (position, velocity).
+STREAM_INTERVAL_S = 0.5
+"""Commands of a joint at most this far apart (s) are a stream: samples of one trajectory."""
+PREDICTED_COMMANDS = 4
+"""Commands of a stream the servo's reference goes on without (lost on the way to the
+monitor: the drive itself had them), before it holds the last one."""
+OVERDUE_SHARE = 0.2
+"""Share of a stream's interval after which its next command is taken as lost: above the
+stamps' jitter (2 ms rms at 50 ms leaves the damage as it is, docs/VALIDATION.md §7)."""
 
-    The commands are a staircase that lags the motion it samples by half a step, |v| Δ/2, on
-    average; the drive follows it a braking distance v²/(2a) behind, where the speed it
-    wants, sqrt(2 a e), is v. So it runs at v, v²/(2a) + |v| Δ/2 behind the latest command.
-    That holds while it cannot finish a step within one interval: from rest to rest a step
-    |v| Δ takes 2 sqrt(|v| Δ / a), longer than Δ when |v| > a Δ / 4. Slower, the drive stops
-    on every command, and it is at rest on ``target``. A rate above ``rate_limit`` is cut to
-    it (the drive cannot go faster).
+
+@numba.njit(cache=True)
+def servo_reference(target, previous_target, command_time, command_interval, time):
+    """The servo's reference at ``time`` (s): the latest command ``target``, or, once a
+    stream's next command is overdue, what it would have been.
+
+    A stream's next command (the latest came ``command_interval`` s after
+    ``previous_target``, at most :data:`STREAM_INTERVAL_S`) that has not come
+    :data:`OVERDUE_SHARE` of an interval after it was due is taken as lost on the way to the
+    monitor (the gangway's own drive had it), and the staircase goes on by the last step,
+    for up to :data:`PREDICTED_COMMANDS` commands; then the last one holds. A command after
+    a longer pause is a target and holds.
+    """
+    if not 0.0 < command_interval <= STREAM_INTERVAL_S:
+        return target
+    overdue = math.floor((time - command_time) / command_interval - OVERDUE_SHARE)
+    return target + min(max(overdue, 0.0), PREDICTED_COMMANDS) * (target - previous_target)
+
+
+TRACKING_INTERVALS = 200
+"""Command intervals :func:`tracking_state` runs the drive for: its motion has settled."""
+
+
+def tracking_state(target, rate, interval_s, since_s, rate_limit, max_acceleration,
+                   bandwidth, dt):
+    """Settled motion of a drive (:func:`drive_step`, steps ``dt``, s) that follows commands
+    moving at ``rate`` (rad/s or m/s), issued ``interval_s`` (s) apart, ``since_s`` (s) after
+    the latest one, ``target``: returns (position, velocity).
+
+    Taken from the drive law itself, run over :data:`TRACKING_INTERVALS` commands from the
+    larger of the linear servo's ramp lag, 2 v / w, and the braking distance at the share of
+    the limit it brakes with, behind the commands' mean line (the settled motion does not
+    depend on the start). A rate above ``rate_limit`` is cut to it (the drive cannot go
+    faster).
     """
     v = min(max(rate, -rate_limit), rate_limit)
-    if not (interval_s > 0.0 and abs(v) > 0.25 * max_acceleration * interval_s):
+    steps = max(1, int(round(interval_s / dt)))
+    if v == 0.0 or not interval_s > 0.0:
         return target, 0.0
-    lag = v * v / (2.0 * max_acceleration) + 0.5 * abs(v) * interval_s
-    return target - math.copysign(lag, v), v
+    step = v * steps * dt
+    braking = BRAKING_SHARE * max_acceleration
+    lag = max(2.0 * abs(v) / bandwidth, v * v / (2.0 * braking) if braking > 0.0 else 0.0)
+    position = target - TRACKING_INTERVALS * step - 0.5 * step - math.copysign(lag, v)
+    velocity = v
+    for k in range(TRACKING_INTERVALS, 0, -1):
+        for _ in range(steps):
+            position, velocity, _ = drive_step(position, velocity, target - k * step,
+                                               rate_limit, max_acceleration, bandwidth, dt)
+    for n in range(int(round(since_s / dt))):
+        reference = servo_reference(target, target - step, 0.0, steps * dt, n * dt)
+        position, velocity, _ = drive_step(position, velocity, reference, rate_limit,
+                                           max_acceleration, bandwidth, dt)
+    return position, velocity

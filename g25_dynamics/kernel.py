@@ -34,7 +34,7 @@ import math
 import numba
 import numpy as np
 
-from g25_dynamics.joints import drive_step
+from g25_dynamics.joints import drive_step, servo_reference
 
 OK, NEEDS_VERTICAL, NEEDS_HORIZONTAL = 0, 1, 2
 ADVANCE, DECK, JOINTS, WIND = 0, 1, 2, 3
@@ -52,8 +52,15 @@ CORIOLIS_V, CORIOLIS_H = 3, 4
 """Load columns of the T-boom's Coriolis load (``reduction.*_LOADS``); a drive torque is the
 next column, then the winch-acceleration columns (:class:`~g25_dynamics.transitions.PlaneSystem`)."""
 
-POSITION, VELOCITY, ACCELERATION, TARGET, RATE, MAX_ACCELERATION = range(6)
-"""Rows of ``KernelState.drives`` (6, 3); columns luff, slew, telescope."""
+(POSITION, VELOCITY, ACCELERATION, TARGET, RATE, MAX_ACCELERATION, BANDWIDTH, PREVIOUS_TARGET,
+ COMMAND_TIME, COMMAND_INTERVAL) = range(10)
+"""Rows of ``KernelState.drives`` (10, 3); columns luff, slew, telescope. ``BANDWIDTH``: the
+servo's natural frequency (rad/s, :func:`~g25_dynamics.joints.drive_step`); the latest
+command ``TARGET`` at ``COMMAND_TIME`` (s, :data:`NEVER` before the first),
+``COMMAND_INTERVAL`` (s) after ``PREVIOUS_TARGET`` (:func:`~g25_dynamics.joints.servo_reference`)."""
+NEVER = -1.0e9
+"""``COMMAND_TIME`` of a drive not commanded yet (s): finite, so the state stays finite, and
+far enough back that its first command is a target."""
 PREVIOUS_FORCE, FORCE, ANGULAR_VELOCITY, ANGULAR_ACCELERATION, GRAVITY, WIND_VELOCITY = range(6)
 """Rows of ``KernelState.deck`` (6, 3): the deck readings in frame ``deck`` (m/s^2, rad/s,
 rad/s^2 low-passed, the gravity reading, the wind in m/s)."""
@@ -65,7 +72,7 @@ KernelState = namedtuple('KernelState', [
     'deck_time_s',    # (2,): times of the previous and the latest deck sample (s)
     'tip_force_n',    # (1,): vertical point force at the tip (N, negative down)
     'efforts',        # (2,): luff and slew drive efforts (N m) of a torque drive
-    'drives',         # (6, 3): rows POSITION ... MAX_ACCELERATION
+    'drives',         # (10, 3): rows POSITION ... COMMAND_INTERVAL
     'deck',           # (6, 3): rows PREVIOUS_FORCE ... WIND_VELOCITY
     'z_vertical',     # (3 n_v,): vertical plane state [q, dq/dt, d2q/dt2]
     'z_horizontal',   # (3 n_h,): horizontal plane state
@@ -265,14 +272,17 @@ def _apply_deck(deck, deck_time_s, steps, awaiting_deck, row, stamp, options):
 
 
 @numba.njit(cache=True, inline='always')
-def _apply_joints(drives, efforts, row, options):
-    """Joint targets and efforts from the time reached (a torque-driven angle has no target)."""
+def _apply_joints(drives, efforts, row, options, stamp):
+    """Joint targets and efforts from the time reached, of a command stamped ``stamp`` (s;
+    a torque-driven angle has no target)."""
     given = int(row[JOINT_GIVEN])
     for j in range(3):
         torque_driven = (j == 0 and options.luff_torque_driven) or \
             (j == 1 and options.slew_torque_driven)
         if given & (1 << j) and not torque_driven:
-            drives[TARGET, j] = row[j]
+            drives[PREVIOUS_TARGET, j], drives[TARGET, j] = drives[TARGET, j], row[j]
+            drives[COMMAND_INTERVAL, j] = stamp - drives[COMMAND_TIME, j]
+            drives[COMMAND_TIME, j] = stamp
     for j in range(2):
         if given & (1 << (6 + j)):
             efforts[j] = row[6 + j]
@@ -355,7 +365,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     for i in range(start, stamps.size):
         kind = kinds[i]
         if kind == JOINTS:
-            _apply_joints(drives, efforts, rows[i], options)
+            _apply_joints(drives, efforts, rows[i], options, stamps[i])
             outputs[i] = last
             resumed = False
             continue
@@ -376,9 +386,13 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
             moved = drives[:3].copy()
             for j in range(3):
                 if not ((j == 0 and torque_v) or (j == 1 and torque_h)):
+                    reference = servo_reference(drives[TARGET, j], drives[PREVIOUS_TARGET, j],
+                                                drives[COMMAND_TIME, j],
+                                                drives[COMMAND_INTERVAL, j], steps[0] * dt)
                     moved[POSITION, j], moved[VELOCITY, j], moved[ACCELERATION, j] = \
-                        drive_step(drives[POSITION, j], drives[VELOCITY, j], drives[TARGET, j],
-                                   drives[RATE, j], drives[MAX_ACCELERATION, j], dt)
+                        drive_step(drives[POSITION, j], drives[VELOCITY, j], reference,
+                                   drives[RATE, j], drives[MAX_ACCELERATION, j],
+                                   drives[BANDWIDTH, j], dt)
             index = min(max(int(round((moved[POSITION, 2] - options.grid_origin)
                                       / options.grid_spacing)), 0), last_index)
             speed_level = min(max(int(round(moved[VELOCITY, 2] / options.speed_resolution)),

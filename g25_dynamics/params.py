@@ -88,6 +88,7 @@ class Joints:
     slew_rate_rad_s: float
     slew_torque_n_m: float
     telescope_acceleration_m_s2: float
+    drive_bandwidth_hz: float
 
 
 @dataclass(frozen=True)

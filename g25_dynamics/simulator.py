@@ -145,11 +145,11 @@ class Simulator:
         Wind velocity in ``deck`` (m/s) in the initial state; its steady drag is in the
         initial static equilibrium.
     joint_rates : dict, optional
-        ``{joint: (rate, interval_s)}``: the joint commands before the start moved the joint
-        at ``rate`` (rad/s, m/s), commands ``interval_s`` (s) apart. A kinematic drive then
-        starts in the steady motion of following them
-        (:func:`g25_dynamics.joints.tracking_state`), behind its initial joint, which stays
-        its target; the initial state is the static equilibrium there (a constant rate loads
+        ``{joint: (rate, interval_s, since_s)}``: the joint commands before the start moved
+        the joint at ``rate`` (rad/s, m/s), commands ``interval_s`` (s) apart, the latest
+        ``since_s`` (s) before the start. A kinematic drive then starts in the settled motion
+        of following them (:func:`g25_dynamics.joints.tracking_state`), behind its initial
+        joint, which stays its target; the initial state is the static equilibrium there (a constant rate loads
         the structure no more than rest does). Without it, or for a torque-driven joint, the
         drive starts at rest on its target; a torque drive with the effort that holds it there
         (:meth:`holding_efforts`) until one is given.
@@ -196,7 +196,8 @@ class Simulator:
             for planes in (self.grid.vertical, self.grid.horizontal))
         deck = self._initial_deck(wind, deck_sample)
         targets = np.array([joints[n] for n in JOINT_NAMES])
-        positions, velocities = self._drive_motion(targets, joint_rates or {}, deck)
+        drives = self._drives(targets, joint_rates or {}, deck)
+        positions, velocities = drives[kernel.POSITION], drives[kernel.VELOCITY]
         index = self.grid.index(positions[2])
         wind_params = params.wind
         drag_factor = 0.5 * wind_params.air_density_kg_m3 * wind_params.drag_coefficient * \
@@ -215,11 +216,6 @@ class Simulator:
             dead_weight=config.dead_weight, luff_drive_torque=j.luff_torque_n_m,
             slew_drive_torque=j.slew_torque_n_m,
             wind_point_spacing=self.wind_points_m[1])
-        drives = np.zeros((6, 3))
-        drives[kernel.POSITION], drives[kernel.VELOCITY] = positions, velocities
-        drives[kernel.TARGET] = targets
-        drives[kernel.RATE] = [j.luff_rate_rad_s, j.slew_rate_rad_s,
-                               params.extension.telescope_speed_m_s]
         drives[kernel.MAX_ACCELERATION] = self._drive_accelerations(positions, deck)
         v_loads, h_loads = self._static_loads(tip_force_n, positions, velocities, deck)
         self.state = kernel.KernelState(
@@ -334,25 +330,33 @@ class Simulator:
                 kernel.drive_acceleration(j.slew_torque_n_m, hold[1], self._inertia[1][index]),
                 j.telescope_acceleration_m_s2]
 
-    def _drive_motion(self, targets, joint_rates, deck):
-        """Initial drive positions and velocities (rad, m; rad/s, m/s) for ``targets`` and
-        ``joint_rates`` (see the class docstring); positions kept inside the joint ranges."""
+    def _drives(self, targets, joint_rates, deck):
+        """Initial drive state (``kernel.drives`` rows) for ``targets`` and ``joint_rates``
+        (see the class docstring): at rest on the targets or in the settled motion of
+        following the commands; positions kept inside the joint ranges."""
         j = self.params.joints
-        limits = (j.luff_rate_rad_s, j.slew_rate_rad_s,
-                  self.params.extension.telescope_speed_m_s)
-        accelerations = self._drive_accelerations(targets, deck)
+        bandwidth = 2.0 * math.pi * j.drive_bandwidth_hz
+        drives = np.zeros((10, 3))
+        drives[kernel.POSITION] = drives[kernel.TARGET] = drives[kernel.PREVIOUS_TARGET] = targets
+        drives[kernel.COMMAND_TIME] = kernel.NEVER
+        drives[kernel.RATE] = (j.luff_rate_rad_s, j.slew_rate_rad_s,
+                               self.params.extension.telescope_speed_m_s)
+        drives[kernel.MAX_ACCELERATION] = self._drive_accelerations(targets, deck)
+        drives[kernel.BANDWIDTH] = bandwidth
         torque_driven = (self.config.luff_drive == 'torque', self.config.slew_drive == 'torque',
                          False)
-        positions, velocities = targets.astype(float), np.zeros(3)
         for k, name in enumerate(JOINT_NAMES):
             if name in joint_rates and not torque_driven[k]:
-                rate, interval_s = joint_rates[name]
-                position, velocities[k] = tracking_state(targets[k], float(rate),
-                                                         float(interval_s), limits[k],
-                                                         accelerations[k])
-                positions[k] = min(max(position, self.bounds.joint_low[k]),
-                                   self.bounds.joint_high[k])
-        return positions, velocities
+                rate, interval_s, since_s = (float(v) for v in joint_rates[name])
+                position, drives[kernel.VELOCITY, k] = tracking_state(
+                    targets[k], rate, interval_s, since_s, drives[kernel.RATE, k],
+                    drives[kernel.MAX_ACCELERATION, k], bandwidth, self.config.time_step_s)
+                drives[kernel.POSITION, k] = min(max(position, self.bounds.joint_low[k]),
+                                                 self.bounds.joint_high[k])
+                drives[kernel.PREVIOUS_TARGET, k] = targets[k] - rate * interval_s
+                drives[kernel.COMMAND_TIME, k] = -since_s
+                drives[kernel.COMMAND_INTERVAL, k] = interval_s
+        return drives
 
     def _static_loads(self, tip_force_n, positions, velocities, deck):
         """Dynamic load scalars of the initial state at drive ``positions`` (rad, rad, m)

@@ -300,13 +300,24 @@ class GangwayStream:
                 self.simulator = self.simulator.restarted(self._joint_rates(self.origin_ns),
                                                           rows[lo])
                 self.records += 1
-            # Joint and wind rows apply from the time reached: their stamps play no part.
-            t = np.where(kinds[lo:hi] == kernel.DECK,
-                         (stamps_ns[lo:hi] - (self.origin_ns or 0)) * 1e-9, 0.0)
-            out = self.simulator.run_rows(t, kinds[lo:hi], rows[lo:hi])
+            segment, segment_rows = kinds[lo:hi], rows[lo:hi]
+            if self.origin_ns is None:  # before the first record: no time yet
+                t = np.zeros(hi - lo)
+            else:
+                # A joint or wind row takes effect at its stamp: the record advances to it
+                # first (within a deck gap the deck held), or at the time reached if later.
+                # Joint rows keep their own stamps (the drives' command intervals).
+                t = (stamps_ns[lo:hi] - self.origin_ns) * 1e-9
+                other = np.flatnonzero(segment != kernel.DECK)
+                segment = np.insert(segment, other, kernel.ADVANCE)
+                segment_rows = np.insert(segment_rows, other, 0.0, axis=0)
+                t = np.insert(t, other, t[other])
+                timed = segment != kernel.JOINTS
+                t[timed] = np.maximum.accumulate(np.maximum(t[timed], self.simulator.time_s))
+            out = self.simulator.run_rows(t, segment, segment_rows)
             commands = lo + np.flatnonzero(kinds[lo:hi] == kernel.JOINTS)
             self._remember(stamps_ns[commands], rows[commands])
-            mine = kinds[lo:hi] == kernel.DECK
+            mine = segment == kernel.DECK
             outputs[written:written + mine.sum()] = out[mine]
             written += mine.sum()
         return outputs
@@ -330,9 +341,10 @@ class GangwayStream:
             kept_ns[2 - ns.size:, j], kept[2 - ns.size:, j] = ns, values
 
     def _joint_rates(self, start_ns):
-        """``{joint: (rate, interval_s)}`` of the last two commands of each joint, for a record
-        starting at ``start_ns``; a joint whose later command is more than two of their
-        intervals before the start is left out (its commands stopped: the motion ended)."""
+        """``{joint: (rate, interval_s, since_s)}`` of the last two commands of each joint, for
+        a record starting at ``start_ns`` (the later one ``since_s`` before it); a joint whose
+        later command is more than two of their intervals before the start is left out (its
+        commands stopped: the motion ended)."""
         kept_ns, kept = self._commands
         rates = {}
         for j, name in enumerate(JOINT_NAMES):
@@ -340,5 +352,6 @@ class GangwayStream:
             if earlier == _NONE or start_ns - later > 2 * (later - earlier):
                 continue
             interval_s = (later - earlier) * 1e-9
-            rates[name] = ((kept[1, j] - kept[0, j]) / interval_s, interval_s)
+            rates[name] = ((kept[1, j] - kept[0, j]) / interval_s, interval_s,
+                           (start_ns - later) * 1e-9)
         return rates

@@ -7,9 +7,11 @@ Per run: peak |σx| and |σz| at the base, B1 damage of the governing hot spot, 
 to the recorded run; then how far the kinematic drives go beyond their acceleration limits
 (docs/VALIDATION.md §7.6).
 
-Usage: python scripts/drive_timing.py [--seed 5] [--until 60]  (until at most 121 s)
+Usage: python scripts/drive_timing.py [--seed 5] [--until 60] [--bandwidth HZ]
+(until at most 121 s; the bandwidth of the drives' servo, default the parameter file's)
 """
 import argparse
+import dataclasses
 
 import numpy as np
 
@@ -61,20 +63,17 @@ def beyond_limits(events, params, config):
         stream.push([kind], [int(round(t * 1e9))], [row])
         if kind == kernel.DECK and stream.simulator is not None:
             drives = stream.simulator.state.drives
-            rows.append((drives[kernel.ACCELERATION].copy(), drives[kernel.MAX_ACCELERATION].copy()))
+            rows.append((drives[kernel.ACCELERATION].copy(),
+                         drives[kernel.MAX_ACCELERATION].copy()))
     acceleration, limit = (np.array(r) for r in zip(*rows))
     # The limit is formed after the step: 1 % of slack for its change within one step.
     over = np.abs(acceleration) > 1.01 * limit
     return over.sum(axis=0), len(rows), np.abs(acceleration).max(axis=0), limit.max(axis=0)
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--seed', type=int, default=5)
-    parser.add_argument('--until', type=float, default=60.0)
-    args = parser.parse_args()
-    params, config = load_params(), SimulatorConfig()
-    trial = seatrial.sample_trial(seatrial.TrialSpec(duration_s=TRIAL_S, seed=args.seed))
+def timing_runs(seed, until, time_step_s):
+    """(name, events) of the trial as recorded and with its command timing disturbed."""
+    trial = seatrial.sample_trial(seatrial.TrialSpec(duration_s=TRIAL_S, seed=seed))
     index = np.arange(trial['imu_t'].size)
     whole = np.ones(index.size, bool)
     bursts = ~((index % 1000 < BURST) & (index >= 1000))
@@ -82,23 +81,37 @@ def main():
     at = np.searchsorted(kept_t, trial['joints_t']).clip(1, kept_t.size - 1)
     in_gap = kept_t[at] - kept_t[at - 1] > 0.05
     stamps = trial['joints_t']
-    rng = np.random.default_rng(args.seed)
+    rng = np.random.default_rng(seed)
     runs = [
         ('as recorded', whole, stamps),
         (f'{BURST} of every 1,000 deck samples lost', bursts, stamps),
         ('the commands of those gaps lost, deck whole', whole, np.where(in_gap, -1.0, stamps)),
-        ('commands one step (2.5 ms) later', whole, stamps + config.time_step_s),
+        (f'commands one step ({time_step_s * 1e3:g} ms) later', whole, stamps + time_step_s),
         ('command stamps jittered 0.5 ms rms', whole, stamps + rng.normal(0, 5e-4, stamps.size)),
         ('command stamps jittered 2 ms rms', whole, stamps + rng.normal(0, 2e-3, stamps.size)),
     ]
+    return [(name, trial_events(trial, until, kept, command_stamps))
+            for name, kept, command_stamps in runs]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--seed', type=int, default=5)
+    parser.add_argument('--until', type=float, default=60.0)
+    parser.add_argument('--bandwidth', type=float, help='drive servo bandwidth (Hz)')
+    args = parser.parse_args()
+    params, config = load_params(), SimulatorConfig()
+    if args.bandwidth:
+        params = dataclasses.replace(params, joints=dataclasses.replace(
+            params.joints, drive_bandwidth_hz=args.bandwidth))
+    runs = timing_runs(args.seed, args.until, config.time_step_s)
     print(f'{"run":46s} {"|sx| MPa":>9s} {"|sz| MPa":>9s} {"D":>10s} {"D / recorded":>12s}')
     recorded = None
-    for name, kept, command_stamps in runs:
-        sx, sz, d = damage(trial_events(trial, args.until, kept, command_stamps), params, config)
+    for name, events in runs:
+        sx, sz, d = damage(events, params, config)
         recorded = recorded or d
         print(f'{name:46s} {sx:9.2f} {sz:9.2f} {d:10.3e} {d / recorded:12.3g}')
-    over, samples, peak, limit = beyond_limits(trial_events(trial, args.until, whole, stamps),
-                                               params, config)
+    over, samples, peak, limit = beyond_limits(runs[0][1], params, config)
     for j, name in enumerate(JOINT_NAMES):
         print(f'{name}: acceleration beyond its limit at {over[j]} of {samples} deck samples, '
               f'peak {peak[j]:.2f} against a limit of at most {limit[j]:.2f}')

@@ -152,24 +152,23 @@ def test_restarts_add_no_more_damage_than_the_lost_dynamic_state_can(campaign):
     (-0.03, 1.7, 0.0384),  # a luff
     (0.9, 0.5, 1.0)])      # the telescope
 def test_the_tracking_state_is_the_drive_law_s_own(rate, acceleration, limit):
-    """joints.tracking_state against the drive law itself (drive_step, 2.5 ms steps): a drive
-    run from rest after 20 Hz commands moving at ``rate`` is, each time a command applies
-    after 10 s, within half a command step of its position and within one interval's
-    acceleration of its speed (the law switches between full acceleration and braking
-    between commands). Slower than a interval / 4 the drive rests on each command."""
-    dt, interval_s = 0.0025, 0.05
+    """joints.tracking_state against the drive law itself (drive_step, a 1 Hz servo, 2.5 ms
+    steps): a drive run from rest after 20 Hz commands moving at ``rate`` is, 30 to 32 s on
+    (the telescope's braking-limited lag settles with a time constant of 3.5 s) and at every
+    phase of the interval, within 1 % of a command step of its position and of its
+    speed (the settled motion, reached from another start)."""
+    dt, interval_s, w = 0.0025, 0.05, 2.0 * math.pi
     steps = int(round(interval_s / dt))
     position = velocity = 0.0
-    for k in range(int(20.0 / dt)):
+    for k in range(int(32.0 / dt)):
         target = rate * dt * (k // steps) * steps
-        if k % steps == 0 and k * dt > 10.0:
-            expected, speed = tracking_state(target, rate, interval_s, limit, acceleration)
-            assert speed == rate
-            assert abs(position - expected) <= 0.5 * abs(rate) * interval_s
-            assert abs(velocity - speed) <= acceleration * interval_s
-        position, velocity, _ = drive_step(position, velocity, target, limit, acceleration, dt)
-    slow = 0.2 * acceleration * interval_s
-    assert tracking_state(1.0, slow, interval_s, limit, acceleration) == (1.0, 0.0)
+        if 30.0 < k * dt < 32.0 and k % 7 == 0:
+            expected, speed = tracking_state(target, rate, interval_s, (k % steps) * dt, limit,
+                                             acceleration, w, dt)
+            assert abs(position - expected) <= 0.01 * abs(rate) * interval_s
+            assert abs(velocity - speed) <= 0.01 * abs(rate)
+        position, velocity, _ = drive_step(position, velocity, target, limit, acceleration, w,
+                                           dt)
 
 
 def test_a_gap_mid_slew_restarts_in_the_motion_its_last_commands_describe(trial_rows):
