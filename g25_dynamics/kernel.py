@@ -323,7 +323,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                     loads_h, outputs, start, resumed):
     """Apply input rows ``start:`` in order; returns (status, row, speed level, wind level, index).
 
-    Joint and wind rows apply from the time reached; a deck or ADVANCE row advances to its
+    Joint and wind rows apply from the time reached (a joint row's stamp is its command's
+    time, which the drives' servo references count from); a deck or ADVANCE row advances to its
     stamp (s since the start) in whole steps of ``options.dt`` (the step count at a stamp is
     floor(stamp / dt)). ``outputs[i]`` receives the response after row i. ``loads_v`` and
     ``loads_h`` hold each plane's load scalars of the last step (see

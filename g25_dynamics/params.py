@@ -88,7 +88,7 @@ class Joints:
     slew_rate_rad_s: float
     slew_torque_n_m: float
     telescope_acceleration_m_s2: float
-    drive_bandwidth_hz: float
+    drive_bandwidth_hz: float = 1.0  # the kinematic drives' servo (joints.drive_step)
 
 
 @dataclass(frozen=True)
@@ -224,6 +224,9 @@ def _check_consistency(p, source):
                              'main_boom.length_m and t_boom.length_m')
     if p.joints.luff_min_rad >= p.joints.luff_max_rad:
         raise ParameterError(f'{source}: joints.luff_min_rad must be below joints.luff_max_rad')
+    if p.joints.drive_bandwidth_hz > 10.0:
+        raise ParameterError(f'{source}: joints.drive_bandwidth_hz must be at most 10 Hz (a '
+                             'drive servo, resolved by the 2.5 ms steps)')
     if p.mesh.elements < 6:
         raise ParameterError(f'{source}: mesh.elements must be at least 6')
     for boom in ('main_boom', 't_boom'):

@@ -10,9 +10,11 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    before their own last accepted stamp. A refused input changes nothing.
 2. *Order*: a deck sample is applied once an input stamped ``reorder_window_s`` after it
    has arrived (0: at once; :meth:`GangwayStream.flush` applies the rest). A joint command or
-   wind sample takes effect at its stamp: it is held, and applied just before the first deck
-   sample stamped at or after it that is applied after its arrival (at equal stamps: joint
-   commands, then wind, then in arrival order). So inputs that arrive late by less than the
+   wind sample takes effect at its stamp: it is held until the first deck sample stamped at
+   or after it that is applied after its arrival (at equal stamps: joint commands, then wind,
+   then in arrival order), and the record advances to its stamp first (the deck reading held
+   from the last sample, so a command inside a gap of the deck takes effect where it was
+   stamped; the drives time their commands by it). So inputs that arrive late by less than the
    window still apply in stamp order; one that arrives after the deck has passed its stamp is
    applied before the next deck sample and counted ``late``, and the window then grows to
    ``reorder_window_s`` plus its lag behind the newest stamp, up to ``max_reorder_window_s``,
@@ -24,7 +26,7 @@ outputs from the same arrivals, whatever the batch size. The rule (docs/INTERFAC
    pose commanded so far (the joints at their targets, the wind and efforts in force, the
    deck as that sample reads it), on a clock that counts from that sample. A joint that its
    last two commands move (at the rate of their difference, the later one at most two of
-   their intervals before the record starts) starts in the steady motion of its drive
+   their intervals before the record starts) starts in the settled motion of its drive
    following them (:func:`g25_dynamics.joints.tracking_state`), not at rest: a drive
    started at rest under a moving command would catch up at full torque, a load the gangway
    never felt. The first record waits for the first two joint commands and for the

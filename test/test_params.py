@@ -105,6 +105,15 @@ def test_length_outside_the_extension_range_is_refused():
             params.check_length(bad)
 
 
+def test_the_drive_bandwidth_may_be_left_out_and_is_bounded():
+    assert params_from_dict(edited('joints.drive_bandwidth_hz', None)).joints.drive_bandwidth_hz \
+        == 1.0
+    with pytest.raises(ParameterError, match='joints.drive_bandwidth_hz must be at most 10 Hz'):
+        params_from_dict(edited('joints.drive_bandwidth_hz', 12.0), 'g25.yaml')
+    with pytest.raises(ParameterError, match='joints.drive_bandwidth_hz must be positive'):
+        params_from_dict(edited('joints.drive_bandwidth_hz', 0.0), 'g25.yaml')
+
+
 def test_the_overlap_section_may_be_left_out_and_then_is_rigid():
     from g25_dynamics.params import RIGID_OVERLAP
     assert params_from_dict(edited('overlap', None)).overlap == RIGID_OVERLAP

@@ -308,6 +308,7 @@ def remeshed_reference(params, duration, joints_0, targets, heave, elements_tota
     chords = (params.main_boom.chord_vertical_m, params.t_boom.chord_vertical_m)
     eta = params.damping.kelvin_voigt_eta_s
     rate = [j.luff_rate_rad_s, j.slew_rate_rad_s, params.extension.telescope_speed_m_s]
+    bandwidth = 2.0 * np.pi * j.drive_bandwidth_hz
 
     def model_at(length):
         mesh = beam.stepped_mesh(params, length, elements_total)
@@ -336,7 +337,7 @@ def remeshed_reference(params, duration, joints_0, targets, heave, elements_tota
         acceleration = np.zeros(3)
         for k in (0, 2):
             position[k], velocity[k], acceleration[k] = drive_step(
-                position[k], velocity[k], targets[k], rate[k], limit[k], dt)
+                position[k], velocity[k], targets[k], rate[k], limit[k], bandwidth, dt)
         new = model_at(position[2])
         T = reduction.field_transfer(model, new)
         x, v, a, model = T @ x, T @ v, T @ a, new
