@@ -52,9 +52,11 @@ def drive_step(position, velocity, target, rate, max_acceleration, bandwidth, dt
 
 STREAM_INTERVAL_S = 0.5
 """Commands of a joint at most this far apart (s) are a stream: samples of one trajectory."""
-PREDICTED_COMMANDS = 4
-"""Commands of a stream the servo's reference goes on without (lost on the way to the
-monitor: the drive itself had them), before it holds the last one."""
+PREDICTION_S = 1.0
+"""How long (s) the servo's reference goes on by a stream's last step without its commands
+(lost on the way to the monitor: the drive itself had them) before it holds the last one:
+a node that falls behind loses a reliable topic's commands a queue at a time (10 at 20 Hz,
+0.5 s), and a reference held that long moves the drive by a full-torque pulse."""
 OVERDUE_SHARE = 0.2
 """Share of a stream's interval after which its next command is taken as lost: above the
 stamps' jitter (2 ms rms at 50 ms leaves the damage as it is, docs/VALIDATION.md §7)."""
@@ -69,13 +71,14 @@ def servo_reference(target, previous_target, command_time, command_interval, tim
     ``previous_target``, at most :data:`STREAM_INTERVAL_S`) that has not come
     :data:`OVERDUE_SHARE` of an interval after it was due is taken as lost on the way to the
     monitor (the gangway's own drive had it), and the staircase goes on by the last step,
-    for up to :data:`PREDICTED_COMMANDS` commands; then the last one holds. A command after
-    a longer pause is a target and holds.
+    for up to :data:`PREDICTION_S`; then the last one holds. A command after a longer pause
+    is a target and holds.
     """
     if not 0.0 < command_interval <= STREAM_INTERVAL_S:
         return target
     overdue = math.floor((time - command_time) / command_interval - OVERDUE_SHARE)
-    return target + min(max(overdue, 0.0), PREDICTED_COMMANDS) * (target - previous_target)
+    predicted = min(max(overdue, 0.0), math.floor(PREDICTION_S / command_interval))
+    return target + predicted * (target - previous_target)
 
 
 TRACKING_INTERVALS = 200

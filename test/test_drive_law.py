@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from g25_dynamics.joints import OVERDUE_SHARE, PREDICTED_COMMANDS, drive_step, servo_reference
+from g25_dynamics.joints import OVERDUE_SHARE, PREDICTION_S, drive_step, servo_reference
 from g25_dynamics.simulator import SimulatorConfig
 from g25_io.params_file import load_params
 
@@ -114,10 +114,10 @@ def test_a_stream_of_commands_is_followed_at_its_rate_behind_by_the_servo_lag():
     assert lag == pytest.approx(2.0 * v / W, rel=0.02)
 
 
-@pytest.mark.parametrize('lost', [1, 2, PREDICTED_COMMANDS])
+@pytest.mark.parametrize('lost', [1, 2, 10, int(PREDICTION_S / 0.05)])
 def test_commands_lost_on_the_way_leave_the_motion_as_it_was(lost):
-    """A stream with ``lost`` commands missing (up to PREDICTED_COMMANDS) in the middle of the
-    slew: the reference goes on by the last step, OVERDUE_SHARE of an interval late (plus up
+    """A stream with ``lost`` commands missing (up to PREDICTION_S of them; 10: a reliable
+    queue's depth, what a node that falls behind loses at a time) in the middle of the slew: the reference goes on by the last step, OVERDUE_SHARE of an interval late (plus up
     to a step, as the commands apply at the step after their stamps). Each late step of size
     v interval and delay d moves the drive by at most its impulse v interval d times the
     servo's impulse response peak, w / e (w^2 t e^(-w t) at t = 1 / w): the drive is within
