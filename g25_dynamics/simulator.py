@@ -149,8 +149,8 @@ class Simulator:
         the joint at ``rate`` (rad/s, m/s), commands ``interval_s`` (s) apart, the latest
         ``since_s`` (s) before the start. A kinematic drive then starts in the settled motion
         of following them (:func:`g25_dynamics.joints.tracking_state`), behind its initial
-        joint, which stays its target; the initial state is the static equilibrium there (a constant rate loads
-        the structure no more than rest does). Without it, or for a torque-driven joint, the
+        joint, which stays its target; the initial state is the static equilibrium there (a
+        constant rate loads the structure no more than rest does). Without it, or for a torque-driven joint, the
         drive starts at rest on its target; a torque drive with the effort that holds it there
         (:meth:`holding_efforts`) until one is given.
     deck_sample : ndarray (ROW,), optional
@@ -336,7 +336,7 @@ class Simulator:
         following the commands; positions kept inside the joint ranges."""
         j = self.params.joints
         bandwidth = 2.0 * math.pi * j.drive_bandwidth_hz
-        drives = np.zeros((10, 3))
+        drives = np.zeros((kernel.COMMAND_INTERVAL + 1, 3))  # every row of kernel.drives
         drives[kernel.POSITION] = drives[kernel.TARGET] = drives[kernel.PREVIOUS_TARGET] = targets
         drives[kernel.COMMAND_TIME] = kernel.NEVER
         drives[kernel.RATE] = (j.luff_rate_rad_s, j.slew_rate_rad_s,
