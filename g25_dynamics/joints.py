@@ -57,28 +57,51 @@ PREDICTION_S = 1.0
 (lost on the way to the monitor: the drive itself had them) before it holds the last one:
 a node that falls behind loses a reliable topic's commands a queue at a time (10 at 20 Hz,
 0.5 s), and a reference held that long moves the drive by a full-torque pulse."""
-OVERDUE_SHARE = 0.2
-"""Share of a stream's interval after which its next command is taken as lost: above the
-stamps' jitter (2 ms rms at 50 ms leaves the damage as it is, docs/VALIDATION.md §7)."""
+INTERVAL_TOLERANCE = 0.2
+"""Share by which an interval may exceed its stream's before it counts as commands lost:
+above the stamps' jitter (2 ms rms at 50 ms leaves the damage as it is, docs/VALIDATION.md
+§7)."""
 
 
 @numba.njit(cache=True)
-def servo_reference(target, previous_target, command_time, command_interval, time):
+def stream_command(target, command_time, interval, new_target, stamp):
+    """A drive's stream estimate after a command ``new_target`` at ``stamp`` (s), the latest
+    before it ``target`` at ``command_time``, the stream's interval so far ``interval`` (s):
+    returns (rate, interval), the staircase's slope (per s) and the stream's interval.
+
+    Commands at most :data:`STREAM_INTERVAL_S` apart are a stream. Its slope is the secant
+    through the two latest commands, whatever was lost between them (they sample one
+    trajectory). Its interval is the latest one, unless that is longer than the known interval
+    by more than :data:`INTERVAL_TOLERANCE` of it: then commands were lost and the known one
+    stays (a stream that really slowed down is then predicted on a finer staircase of the
+    same line). After a longer pause the command is a target: rate 0, the pause as interval.
+    """
+    since = stamp - command_time
+    if not 0.0 < since <= STREAM_INTERVAL_S:
+        return 0.0, since
+    rate = (new_target - target) / since
+    if 0.0 < interval <= STREAM_INTERVAL_S and since > (1.0 + INTERVAL_TOLERANCE) * interval:
+        return rate, interval
+    return rate, since
+
+
+@numba.njit(cache=True)
+def servo_reference(target, rate, command_time, interval, time):
     """The servo's reference at ``time`` (s): the latest command ``target``, or, once a
     stream's next command is overdue, what it would have been.
 
-    A stream's next command (the latest came ``command_interval`` s after
-    ``previous_target``, at most :data:`STREAM_INTERVAL_S`) that has not come
-    :data:`OVERDUE_SHARE` of an interval after it was due is taken as lost on the way to the
-    monitor (the gangway's own drive had it), and the staircase goes on by the last step,
-    for up to :data:`PREDICTION_S`; then the last one holds. A command after a longer pause
-    is a target and holds.
+    A stream's next command (``rate`` and ``interval`` from :func:`stream_command`) that has
+    not come when it was due is taken as lost on the way to the monitor (the gangway's own
+    drive had it): the staircase goes on along its slope, a step ``rate`` ``interval`` per
+    interval, for up to :data:`PREDICTION_S`; then the last one holds. A command merely late
+    lands where the prediction put the reference, so nothing waits for it. A command after a
+    longer pause is a target and holds.
     """
-    if not 0.0 < command_interval <= STREAM_INTERVAL_S:
+    if not 0.0 < interval <= STREAM_INTERVAL_S:
         return target
-    overdue = math.floor((time - command_time) / command_interval - OVERDUE_SHARE)
-    predicted = min(max(overdue, 0.0), math.floor(PREDICTION_S / command_interval))
-    return target + predicted * (target - previous_target)
+    overdue = math.floor((time - command_time) / interval + 1e-9)  # due: on time counts
+    predicted = min(max(overdue, 0.0), math.floor(PREDICTION_S / interval))
+    return target + predicted * rate * interval
 
 
 TRACKING_INTERVALS = 200
@@ -111,7 +134,7 @@ def tracking_state(target, rate, interval_s, since_s, rate_limit, max_accelerati
             position, velocity, _ = drive_step(position, velocity, target - k * step,
                                                rate_limit, max_acceleration, bandwidth, dt)
     for n in range(int(round(since_s / dt))):
-        reference = servo_reference(target, target - step, 0.0, steps * dt, n * dt)
+        reference = servo_reference(target, v, 0.0, steps * dt, n * dt)
         position, velocity, _ = drive_step(position, velocity, reference, rate_limit,
                                            max_acceleration, bandwidth, dt)
     return position, velocity

@@ -34,7 +34,7 @@ import math
 import numba
 import numpy as np
 
-from g25_dynamics.joints import drive_step, servo_reference
+from g25_dynamics.joints import drive_step, servo_reference, stream_command
 
 OK, NEEDS_VERTICAL, NEEDS_HORIZONTAL = 0, 1, 2
 ADVANCE, DECK, JOINTS, WIND = 0, 1, 2, 3
@@ -52,12 +52,13 @@ CORIOLIS_V, CORIOLIS_H = 3, 4
 """Load columns of the T-boom's Coriolis load (``reduction.*_LOADS``); a drive torque is the
 next column, then the winch-acceleration columns (:class:`~g25_dynamics.transitions.PlaneSystem`)."""
 
-(POSITION, VELOCITY, ACCELERATION, TARGET, RATE, MAX_ACCELERATION, BANDWIDTH, PREVIOUS_TARGET,
+(POSITION, VELOCITY, ACCELERATION, TARGET, RATE, MAX_ACCELERATION, BANDWIDTH, COMMAND_RATE,
  COMMAND_TIME, COMMAND_INTERVAL) = range(10)
 """Rows of ``KernelState.drives`` (10, 3); columns luff, slew, telescope. ``BANDWIDTH``: the
 servo's natural frequency (rad/s, :func:`~g25_dynamics.joints.drive_step`); the latest
-command ``TARGET`` at ``COMMAND_TIME`` (s, :data:`NEVER` before the first),
-``COMMAND_INTERVAL`` (s) after ``PREVIOUS_TARGET`` (:func:`~g25_dynamics.joints.servo_reference`)."""
+command ``TARGET`` at ``COMMAND_TIME`` (s, :data:`NEVER` before the first), its stream's
+slope ``COMMAND_RATE`` (per s) and interval ``COMMAND_INTERVAL`` (s;
+:func:`~g25_dynamics.joints.stream_command`, :func:`~g25_dynamics.joints.servo_reference`)."""
 NEVER = -1.0e9
 """``COMMAND_TIME`` of a drive not commanded yet (s): finite, so the state stays finite, and
 far enough back that its first command is a target."""
@@ -280,9 +281,10 @@ def _apply_joints(drives, efforts, row, options, stamp):
         torque_driven = (j == 0 and options.luff_torque_driven) or \
             (j == 1 and options.slew_torque_driven)
         if given & (1 << j) and not torque_driven:
-            drives[PREVIOUS_TARGET, j], drives[TARGET, j] = drives[TARGET, j], row[j]
-            drives[COMMAND_INTERVAL, j] = stamp - drives[COMMAND_TIME, j]
-            drives[COMMAND_TIME, j] = stamp
+            drives[COMMAND_RATE, j], drives[COMMAND_INTERVAL, j] = stream_command(
+                drives[TARGET, j], drives[COMMAND_TIME, j], drives[COMMAND_INTERVAL, j], row[j],
+                stamp)
+            drives[TARGET, j], drives[COMMAND_TIME, j] = row[j], stamp
     for j in range(2):
         if given & (1 << (6 + j)):
             efforts[j] = row[6 + j]
@@ -387,7 +389,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
             moved = drives[:3].copy()
             for j in range(3):
                 if not ((j == 0 and torque_v) or (j == 1 and torque_h)):
-                    reference = servo_reference(drives[TARGET, j], drives[PREVIOUS_TARGET, j],
+                    reference = servo_reference(drives[TARGET, j], drives[COMMAND_RATE, j],
                                                 drives[COMMAND_TIME, j],
                                                 drives[COMMAND_INTERVAL, j], steps[0] * dt)
                     moved[POSITION, j], moved[VELOCITY, j], moved[ACCELERATION, j] = \

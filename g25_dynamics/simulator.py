@@ -337,7 +337,7 @@ class Simulator:
         j = self.params.joints
         bandwidth = 2.0 * math.pi * j.drive_bandwidth_hz
         drives = np.zeros((kernel.COMMAND_INTERVAL + 1, 3))  # every row of kernel.drives
-        drives[kernel.POSITION] = drives[kernel.TARGET] = drives[kernel.PREVIOUS_TARGET] = targets
+        drives[kernel.POSITION] = drives[kernel.TARGET] = targets
         drives[kernel.COMMAND_TIME] = kernel.NEVER
         drives[kernel.RATE] = (j.luff_rate_rad_s, j.slew_rate_rad_s,
                                self.params.extension.telescope_speed_m_s)
@@ -353,7 +353,7 @@ class Simulator:
                     drives[kernel.MAX_ACCELERATION, k], bandwidth, self.config.time_step_s)
                 drives[kernel.POSITION, k] = min(max(position, self.bounds.joint_low[k]),
                                                  self.bounds.joint_high[k])
-                drives[kernel.PREVIOUS_TARGET, k] = targets[k] - rate * interval_s
+                drives[kernel.COMMAND_RATE, k] = rate
                 drives[kernel.COMMAND_TIME, k] = -since_s
                 drives[kernel.COMMAND_INTERVAL, k] = interval_s
         return drives

@@ -2,10 +2,11 @@
 
 The first 60 s of a 121 s sea trial (seed 5: stowed, luff out at 5 s, slew out at 33 s) through the
 stream rule as recorded, then with the commands' timing disturbed by what a network does:
-deck samples lost in bursts, commands lost, command stamps jittered or late by one step.
+deck samples lost in bursts, commands lost (in those bursts, or in dense runs as a node at
+the edge of its machine lost them live), command stamps jittered or late by one step.
 Per run: peak |σx| and |σz| at the base, B1 damage of the governing hot spot, and its ratio
 to the recorded run; then how far the kinematic drives go beyond their acceleration limits
-(docs/VALIDATION.md §7.6).
+(docs/VALIDATION.md §7.2).
 
 Usage: python scripts/drive_timing.py [--seed 5] [--until 60] [--bandwidth HZ]
 (until at most 121 s; the bandwidth of the drives' servo, default the parameter file's)
@@ -81,7 +82,13 @@ def timing_runs(seed, until, time_step_s):
     at = np.searchsorted(kept_t, trial['joints_t']).clip(1, kept_t.size - 1)
     in_gap = kept_t[at] - kept_t[at - 1] > 0.05
     stamps = trial['joints_t']
-    rng = np.random.default_rng(seed)
+    rng, lost_rng = np.random.default_rng(seed), np.random.default_rng([seed, 1])
+    lost = np.zeros(stamps.size, bool)
+    k = 20
+    while k < stamps.size:  # runs of 1 to 7 lost, 1 to 40 received between them
+        run = lost_rng.integers(1, 8)
+        lost[k:k + run] = True
+        k += run + lost_rng.integers(1, 41)
     runs = [
         ('as recorded', whole, stamps),
         (f'{BURST} of every 1,000 deck samples lost', bursts, stamps),
@@ -89,6 +96,8 @@ def timing_runs(seed, until, time_step_s):
         (f'commands one step ({time_step_s * 1e3:g} ms) later', whole, stamps + time_step_s),
         ('command stamps jittered 0.5 ms rms', whole, stamps + rng.normal(0, 5e-4, stamps.size)),
         ('command stamps jittered 2 ms rms', whole, stamps + rng.normal(0, 2e-3, stamps.size)),
+        (f'{lost.mean():.0%} of commands lost in runs of 1 to 7', whole,
+         np.where(lost, -1.0, stamps)),
     ]
     return [(name, trial_events(trial, until, kept, command_stamps))
             for name, kept, command_stamps in runs]

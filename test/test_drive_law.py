@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from g25_dynamics.joints import OVERDUE_SHARE, PREDICTION_S, drive_step, servo_reference
+from g25_dynamics.joints import PREDICTION_S, drive_step, servo_reference, stream_command
 from g25_dynamics.simulator import SimulatorConfig
 from g25_io.params_file import load_params
 
@@ -85,16 +85,17 @@ def follow(commands, times, steps, rate=SLEW['rate'], limit=SLEW['limit']):
     """Drive positions at each step of ``DT`` following ``commands`` at ``times`` (s) through
     the servo's reference, as the kernel does."""
     position = velocity = 0.0
-    target = previous = 0.0
+    target = command_rate = 0.0
     command_time, interval = -1e9, 0.0
     k, out = 0, np.empty(steps)
     for n in range(steps):
         t = n * DT
         while k < len(times) and times[k] <= t:
-            previous, target = target, commands[k]
-            interval, command_time = times[k] - command_time, times[k]
+            command_rate, interval = stream_command(target, command_time, interval, commands[k],
+                                                    times[k])
+            target, command_time = commands[k], times[k]
             k += 1
-        reference = servo_reference(target, previous, command_time, interval, t)
+        reference = servo_reference(target, command_rate, command_time, interval, t)
         position, velocity, _ = drive_step(position, velocity, reference, rate, limit, W, DT)
         out[n] = position
     return out
@@ -114,21 +115,75 @@ def test_a_stream_of_commands_is_followed_at_its_rate_behind_by_the_servo_lag():
     assert lag == pytest.approx(2.0 * v / W, rel=0.02)
 
 
+def follow_accelerations(commands, times, steps, rate=SLEW['rate'], limit=SLEW['limit']):
+    """Drive accelerations at each step of ``DT``, as :func:`follow` moves the drive."""
+    position = velocity = target = command_rate = 0.0
+    command_time, interval = -1e9, 0.0
+    k, out = 0, np.empty(steps)
+    for n in range(steps):
+        while k < len(times) and times[k] <= n * DT:
+            command_rate, interval = stream_command(target, command_time, interval, commands[k],
+                                                    times[k])
+            target, command_time = commands[k], times[k]
+            k += 1
+        reference = servo_reference(target, command_rate, command_time, interval, n * DT)
+        position, velocity, out[n] = drive_step(position, velocity, reference, rate, limit, W,
+                                                DT)
+    return out
+
+
+def test_the_stream_estimate_keeps_its_interval_across_lost_commands():
+    """stream_command: the slope is the secant of the two latest commands; an interval
+    longer than the stream's by more than the tolerance is commands lost (the stream's
+    interval stays); a shorter one is the stream's; a pause beyond a stream's is a target."""
+    assert stream_command(1.0, 2.0, 0.05, 1.03, 2.15) == pytest.approx((0.2, 0.05))
+    assert stream_command(1.0, 2.0, 0.05, 1.01, 2.055) == pytest.approx((0.01 / 0.055, 0.055))
+    assert stream_command(1.0, 2.0, 0.1, 1.01, 2.05) == pytest.approx((0.2, 0.05))
+    assert stream_command(1.0, 2.0, 0.05, 1.5, 3.0) == (0.0, 1.0)
+
+
 @pytest.mark.parametrize('lost', [1, 2, 10, int(PREDICTION_S / 0.05)])
 def test_commands_lost_on_the_way_leave_the_motion_as_it_was(lost):
     """A stream with ``lost`` commands missing (up to PREDICTION_S of them; 10: a reliable
-    queue's depth, what a node that falls behind loses at a time) in the middle of the slew: the reference goes on by the last step, OVERDUE_SHARE of an interval late (plus up
-    to a step, as the commands apply at the step after their stamps). Each late step of size
-    v interval and delay d moves the drive by at most its impulse v interval d times the
-    servo's impulse response peak, w / e (w^2 t e^(-w t) at t = 1 / w): the drive is within
-    that bound, summed over the lost commands, of the full stream's motion throughout."""
+    queue's depth, what a node that falls behind loses at a time) in the middle of the slew:
+    the reference goes on along the commands' line, each step at most a step ``DT`` later
+    than the command would have applied. A step of size v interval delayed d moves the drive
+    by at most its impulse v interval d times the servo's impulse response peak, w / e
+    (w^2 t e^(-w t) at t = 1 / w): the drive is within that bound, summed over the lost
+    commands, of the full stream's motion throughout."""
     v, interval = 0.15, 0.05
     times = np.arange(0.0, 6.0, interval)
     full = follow(v * times, times, int(6.0 / DT))
     keep = np.ones(times.size, bool)
     keep[60:60 + lost] = False
     gappy = follow(v * times[keep], times[keep], int(6.0 / DT))
-    bound = lost * v * interval * (OVERDUE_SHARE * interval + DT) * W / math.e
+    bound = lost * v * interval * DT * W / math.e
+    assert np.abs(gappy - full).max() <= bound
+
+
+def test_dense_losses_on_a_curved_path_stay_within_the_prediction_error():
+    """A slew back and forth, x = A (1 - cos(W t)), commanded at 20 Hz, with most of its
+    commands lost at random, in runs of 1 to 7 between runs of 1 to 3 received (the runs a
+    node at the edge of its machine lost live, docs/OPERATIONS.md §6, packed close). Over a gap of length L the secant slope and the step
+    ahead along it miss the path by at most a L^2 (a the path's peak acceleration), and a
+    reference error e changes the servo's acceleration by w^2 e (a position loop w / 2
+    inside a velocity loop 2 w): the drive's acceleration is within w^2 a L^2 of the full
+    stream's throughout. (Predicting by the last step received, which after a loss spans the
+    gap, stepped the reference by whole gaps: 1.17 rad/s^2 off here, the slew's limit.)"""
+    amplitude, omega, interval = 0.3, 0.4, 0.05
+    times = np.arange(0.0, 30.0, interval)
+    path = amplitude * (1.0 - np.cos(omega * times))
+    rng = np.random.default_rng(3)
+    keep, k = np.ones(times.size, bool), 10
+    while k < times.size - 10:
+        run = rng.integers(1, 8)
+        keep[k:k + run] = False
+        k += run + rng.integers(1, 4)
+    assert 0.5 < 1.0 - keep.mean() < 0.8
+    full = follow_accelerations(path, times, int(30.0 / DT))
+    gappy = follow_accelerations(path[keep], times[keep], int(30.0 / DT))
+    longest = interval * (np.diff(np.flatnonzero(keep)).max())
+    bound = W * W * amplitude * omega * omega * longest * longest
     assert np.abs(gappy - full).max() <= bound
 
 
