@@ -287,6 +287,43 @@ def test_a_burst_of_5000_deck_samples_is_accounted_for_to_the_sample(ros_env, tm
         harness.close()
 
 
+def test_the_monitor_counts_every_base_stress_its_simulator_published(ros_env, tmp_path):
+    """The ``monitor`` process under a burst of 5,000 deck samples at once: its fatigue node
+    counts exactly the base-stress samples its simulator node published, however many the
+    burst made the simulator lose. Before, the fatigue node took them through DDS, and a
+    process at the edge of its cores lost 12 % of its own samples on that queue (a
+    two-gangway session, docs/OPERATIONS.md §6): peaks missing, damage never counted."""
+    harness = Harness('traffic_in_process_harness')
+    node = start_monitor(ros_env, {**FAST, 'max_gap_s': 30.0, 'log_enabled': False,
+                                   'state_path': str(tmp_path / 'state.json')},
+                         log_path=tmp_path / 'node.log')
+    try:
+        harness.wait_connected()
+        t0 = time.time_ns() - 60 * 10**9
+        for stamp in (t0 - 2 * PERIOD_NS, t0 - PERIOD_NS):
+            send_until_counted(harness, JOINTS, joint_msg(stamp, [0.0, 0.0, 16.0]))
+        send_until_counted(harness, DECK, deck(t0))
+        wait_status(harness, settled(), 'the handshake sample applied')
+        for k in range(1, BURST + 1):
+            harness.pubs[DECK].publish(deck(t0 + k * PERIOD_NS))
+        final = wait_status(harness, settled(lambda last: count(last, f'{DECK} received') > 1),
+                            'the burst applied and the node idle again')
+        published = count(final, 'outputs published')
+
+        def fatigue():
+            statuses = harness.statuses('/fatigue_node')
+            return {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+        wait_until(lambda: fatigue().get('samples') == str(published), TIMEOUT,
+                   f'the fatigue node counting the {published} samples published')
+        assert fatigue()[f'{STRESS} publishers matched'] == 'in process'
+        assert fatigue()['callback errors'] == '0'
+        assert stop(node) == 0
+    finally:
+        if node.poll() is None:
+            node.kill()
+        harness.close()
+
+
 TRIAL = (4.0, 10.0)
 """Start and length (s) of the sea trial streamed: the unstow and the luff moves (the joints
 move from 5 s)."""

@@ -326,9 +326,9 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def run(factories, args=None):
-    """The executables' ``main``: rclpy.init, make the nodes (``factories``, in order), spin
-    them together, then shut each down (its ``shutdown()``, if any: the fatigue node saves)
+def run(factories, args=None, connect=None):
+    """The executables' ``main``: rclpy.init, make the nodes (``factories``, in order),
+    ``connect(*nodes)`` if given, spin them together, then shut each down (its ``shutdown()``, if any: the fatigue node saves)
     and destroy it. rclpy's own signal handlers are not installed: they would shut the
     context down under whatever runs (:func:`spin`). SIGINT or SIGTERM before the spin (a
     first start compiles) ends the process quietly, status 0; a bad start-up parameter is
@@ -343,6 +343,8 @@ def run(factories, args=None):
                 nodes.append(make())
         except KeyboardInterrupt:
             return
+        if connect is not None:
+            connect(*nodes)
         try:
             spin(*nodes)
         except KeyboardInterrupt:

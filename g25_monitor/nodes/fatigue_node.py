@@ -317,6 +317,15 @@ class FatigueNode(Node):
         return FatiguePipeline(MinerAccumulator(self.curve, self.p['hysteresis_pa'],
                                                 self.p['max_gap_s']), checkpointer, log)
 
+    def take_stress_from(self, simulator):
+        """Take the base stress of ``simulator`` (a node of this process) as it publishes it,
+        not through DDS: at the edge of its cores a process lost 12 % of its own samples on
+        that reliable queue of 100, and a lost peak is damage never counted
+        (docs/OPERATIONS.md §6). Call before spinning."""
+        self.destroy_subscription(self.stress_sub)
+        self.stress_sub = None
+        simulator.stress_listeners.append(self.on_base_stress)
+
     def on_base_stress(self, msg):
         try:
             self._base_stress(msg)
@@ -451,7 +460,8 @@ class FatigueNode(Node):
             level = DiagnosticStatus.WARN
         values = self.stats.values(contract.BASE_STRESS.name, window, now)
         values += [(f'{contract.BASE_STRESS.name} publishers matched',
-                    str(self.stress_sub.get_publisher_count())),
+                    'in process' if self.stress_sub is None
+                    else str(self.stress_sub.get_publisher_count())),
                    (f'{contract.BASE_STRESS.name} inferred dropped', str(dropped)),
                    ('ignored (state refused)', str(self.ignored)),
                    ('callback errors', str(self.errors)),

@@ -217,6 +217,8 @@ class SimulatorNode(Node):
                                              qos_profile(contract.TIP_DEFLECTION.qos))
         self.stress_pub = self.create_publisher(Vector3Stamped, contract.BASE_STRESS.name,
                                                 qos_profile(contract.BASE_STRESS.qos))
+        self.stress_listeners = []
+        """Callables given each base-stress message published (``monitor``'s fatigue node)."""
         self.diag_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS.name,
                                               qos_profile(contract.DIAGNOSTICS.qos))
         self.stats = {t.name: InputStats() for t in contract.INPUTS}
@@ -298,6 +300,8 @@ class SimulatorNode(Node):
             stress.vector.x, stress.vector.z = row[3], row[6]
             self.tip_pub.publish(tip)
             self.stress_pub.publish(stress)
+            for listener in self.stress_listeners:
+                listener(stress)
             self.outputs += 1
             if self.outputs == 1:
                 self._first_output()
