@@ -82,12 +82,12 @@ def test_a_move_from_rest_never_passes_its_target(distance, limit, rate):
 
 
 def follow(commands, times, steps, rate=SLEW['rate'], limit=SLEW['limit']):
-    """Drive positions at each step of ``DT`` following ``commands`` at ``times`` (s) through
-    the servo's reference, as the kernel does."""
+    """Drive positions and accelerations at each step of ``DT`` following ``commands`` at
+    ``times`` (s) through the servo's reference, as the kernel does."""
     position = velocity = 0.0
     target = command_rate = 0.0
     command_time, interval = -1e9, 0.0
-    k, out = 0, np.empty(steps)
+    k, out = 0, np.empty((2, steps))
     for n in range(steps):
         t = n * DT
         while k < len(times) and times[k] <= t:
@@ -96,8 +96,9 @@ def follow(commands, times, steps, rate=SLEW['rate'], limit=SLEW['limit']):
             target, command_time = commands[k], times[k]
             k += 1
         reference = servo_reference(target, command_rate, command_time, interval, t)
-        position, velocity, _ = drive_step(position, velocity, reference, rate, limit, W, DT)
-        out[n] = position
+        position, velocity, out[1, n] = drive_step(position, velocity, reference, rate, limit,
+                                                   W, DT)
+        out[0, n] = position
     return out
 
 
@@ -108,28 +109,11 @@ def test_a_stream_of_commands_is_followed_at_its_rate_behind_by_the_servo_lag():
     step after their stamps)."""
     v, interval = 0.15, 0.05
     times = np.arange(0.0, 8.0, interval)
-    x = follow(v * times, times, int(8.0 / DT))
+    x = follow(v * times, times, int(8.0 / DT))[0]
     t = np.arange(x.size) * DT
     late = (t >= 4.0) & (t < 7.9)
     lag = np.mean(v * (t[late] - 0.5 * interval) - x[late])
     assert lag == pytest.approx(2.0 * v / W, rel=0.02)
-
-
-def follow_accelerations(commands, times, steps, rate=SLEW['rate'], limit=SLEW['limit']):
-    """Drive accelerations at each step of ``DT``, as :func:`follow` moves the drive."""
-    position = velocity = target = command_rate = 0.0
-    command_time, interval = -1e9, 0.0
-    k, out = 0, np.empty(steps)
-    for n in range(steps):
-        while k < len(times) and times[k] <= n * DT:
-            command_rate, interval = stream_command(target, command_time, interval, commands[k],
-                                                    times[k])
-            target, command_time = commands[k], times[k]
-            k += 1
-        reference = servo_reference(target, command_rate, command_time, interval, n * DT)
-        position, velocity, out[n] = drive_step(position, velocity, reference, rate, limit, W,
-                                                DT)
-    return out
 
 
 def test_the_stream_estimate_keeps_its_interval_across_lost_commands():
@@ -153,10 +137,10 @@ def test_commands_lost_on_the_way_leave_the_motion_as_it_was(lost):
     commands, of the full stream's motion throughout."""
     v, interval = 0.15, 0.05
     times = np.arange(0.0, 6.0, interval)
-    full = follow(v * times, times, int(6.0 / DT))
+    full = follow(v * times, times, int(6.0 / DT))[0]
     keep = np.ones(times.size, bool)
     keep[60:60 + lost] = False
-    gappy = follow(v * times[keep], times[keep], int(6.0 / DT))
+    gappy = follow(v * times[keep], times[keep], int(6.0 / DT))[0]
     bound = lost * v * interval * DT * W / math.e
     assert np.abs(gappy - full).max() <= bound
 
@@ -180,8 +164,8 @@ def test_dense_losses_on_a_curved_path_stay_within_the_prediction_error():
         keep[k:k + run] = False
         k += run + rng.integers(1, 4)
     assert 0.5 < 1.0 - keep.mean() < 0.8
-    full = follow_accelerations(path, times, int(30.0 / DT))
-    gappy = follow_accelerations(path[keep], times[keep], int(30.0 / DT))
+    full = follow(path, times, int(30.0 / DT))[1]
+    gappy = follow(path[keep], times[keep], int(30.0 / DT))[1]
     longest = interval * (np.diff(np.flatnonzero(keep)).max())
     bound = W * W * amplitude * omega * omega * longest * longest
     assert np.abs(gappy - full).max() <= bound

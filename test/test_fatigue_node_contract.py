@@ -349,7 +349,7 @@ def test_base_stress_lost_on_the_way_is_counted_and_warned(ros_env, tmp_path):
             return values.get(f'{contract.BASE_STRESS.name} inferred dropped') == '26'
         rig.wait_status(counted, 'the 26 lost samples in /diagnostics')
         # Each diagnostics window WARNs the samples lost in it.
-        warned = [re.search(r'(\d+) base-stress samples lost on the way', s.message)
+        warned = [re.search(r'(\d+) base-stress samples missing \(lost on the way', s.message)
                   for s in rig.harness.statuses(rig.node_name)
                   if s.level == DiagnosticStatus.WARN]
         assert sum(int(m.group(1)) for m in warned if m) == 26

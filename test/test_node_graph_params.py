@@ -13,7 +13,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import Vector3, Vector3Stamped
+import numpy as np
 import pytest
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks
@@ -27,10 +27,12 @@ from std_srvs.srv import Trigger
 import yaml
 
 from g25_dynamics.transitions import cache_dir
+from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
+from g25_fatigue.state import save_state
 from g25_io import contract
 from g25_io.mcap import salvage_records
-from ros_streams import header, imu_msg, joint_msg, stop, wait_until
+from ros_streams import imu_msg, joint_msg, stop, wait_until
 
 pytestmark = pytest.mark.ros
 
@@ -206,29 +208,16 @@ class Probe:
         self.node.destroy_node()
 
 
-def publish_base_stress(probe, namespace, times_s, sigma_pa):
-    """Publish base-stress samples stamped T0 + t to the fatigue node of ``namespace`` until it
-    has accumulated every one: the first sample again until it is counted (a reliable sample
-    sent before the node's reader has matched this writer is lost), then the rest, paced."""
-    node = f'{namespace}/fatigue_node'
-    pub = probe.node.create_publisher(Vector3Stamped, f'{namespace}/{contract.BASE_STRESS.name}',
-                                      10)
-
-    def message(t, sx):
-        return Vector3Stamped(header=header(T0_NS + round(t * 1e9), 'g25_base'),
-                              vector=Vector3(x=float(sx), y=0.0, z=0.0))
-    before = probe.describe(node)['samples']
-    deadline = time.monotonic() + TIMEOUT
-    while probe.describe(node)['samples'] == before:
-        assert time.monotonic() < deadline, 'the first base-stress sample never came through'
-        pub.publish(message(times_s[0], sigma_pa[0]))
-        time.sleep(0.2)
-    for t, sx in zip(times_s[1:], sigma_pa[1:]):
-        pub.publish(message(t, sx))
-        time.sleep(0.002)
-    wait_until(lambda: probe.describe(node)['samples'] == before + len(times_s), TIMEOUT,
-               'the node to accumulate every sample')
-    probe.node.destroy_publisher(pub)
+def seed_state(env, namespace, times_s, sigma_pa):
+    """A fatigue state with the damage of base-stress samples stamped T0 + t, saved where the
+    fatigue node of ``namespace`` resumes it (in ``monitor`` the fatigue node takes base
+    stress from its own simulator only, so a probe cannot publish it any)."""
+    accumulator = MinerAccumulator(parse_sn_curve('B1'), 0.0, 5.0)
+    accumulator.push(T0_NS * 1e-9 + np.asarray(times_s), np.asarray(sigma_pa),
+                     np.zeros(len(times_s)))
+    path = default_dir(env, namespace) / 'fatigue_state.json'
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_state(path, accumulator)
 
 
 def test_shipped_params_file_applies_under_a_namespace(ros_env, tmp_path):
@@ -307,12 +296,11 @@ def test_read_only_and_run_time_parameters_and_a_dump_restarted_from(ros_env, tm
     fatigue, simulator = '/gangway1/fatigue_node', '/gangway1/simulator_node'
     args = ['-r', '__ns:=/gangway1', *FAST, '-p', 'diagnostics_period_s:=60.0']
     probe = Probe('runtime_probe')
+    n = 200  # 2 s at 100 Hz, +/- 50 MPa: 99 closed cycles per hot spot
+    seed_state(env, '/gangway1', [i / 100 for i in range(n)], [50e6 * (-1) ** i for i in range(n)])
     monitors = [Monitor(env, tmp_path, 'first', args)]
     try:
         wait_ready(probe, monitors[0], fatigue)
-        n = 200  # 2 s at 100 Hz, +/- 50 MPa: 99 closed cycles per hot spot
-        publish_base_stress(probe, '/gangway1', [i / 100 for i in range(n)],
-                            [50e6 * (-1) ** i for i in range(n)])
         counted = probe.describe(fatigue)
         damage = max(counted['damage'].values())
         assert damage > 0

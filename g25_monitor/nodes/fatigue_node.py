@@ -125,10 +125,23 @@ RUNTIME_PARAMETERS = frozenset({'publish_period_s', 'diagnostics_period_s', 'bas
 """Parameters that take effect at once when set while the node runs; the others are read-only."""
 
 
+def admit_stress(stamp, row, last_ns, latest):
+    """The contract's input rule on one base-stress sample (int ns, a ``kernel.ROW`` row; the
+    latest stamp allowed, int ns as a (1,) array, or None for no clock): (code, column), as
+    :func:`g25_dynamics.inputs.admit` gives them, ``last_ns`` moved on if admitted."""
+    codes, columns = np.zeros(1, np.int64), np.zeros(1, np.int64)
+    inputs.admit(STRESS_KIND, np.array([stamp]), row[None], last_ns, NO_JOINTS, NO_JOINTS,
+                 codes, columns, latest)
+    return codes[0], columns[0]
+
+
 def warm_up(curve):
-    """Count a few samples on an accumulator of its own: the first call of each compiled
-    function (rainflow, Miner sum) compiles it or loads it from numba's cache, which on the
-    first start after an install takes seconds that no live sample should wait."""
+    """Admit a sample and count a few on state of their own: the first call of each compiled
+    function (the input rule, for each type its clock argument takes; rainflow, Miner sum)
+    compiles it or loads it from numba's cache, which on the first start after an install
+    takes seconds that no live sample should wait (2.1 s for the rule alone)."""
+    for latest in (np.array([2]), None):
+        admit_stress(1, np.zeros(kernel.ROW), inputs.last_stamps(), latest)
     accumulator = MinerAccumulator(curve)
     t = np.arange(8) * 0.005
     accumulator.push(t, 1e7 * np.sin(t * 400), 1e7 * np.cos(t * 400))
@@ -346,15 +359,13 @@ class FatigueNode(Node):
         stamp = stamp_ns(msg.header.stamp)
         row = np.zeros(kernel.ROW)
         row[0], row[1] = msg.vector.x, msg.vector.z
-        codes, columns = np.zeros(1, np.int64), np.zeros(1, np.int64)
         # ROS time 0 is no clock yet (sim time before the first /clock): no future check.
         clock = self.get_clock().now().nanoseconds
         latest = np.array([clock + int(self.p['max_future_s'] * 1e9)]) if clock else None
         previous = int(self.last_ns[inputs.STRESS])
-        inputs.admit(STRESS_KIND, np.array([stamp]), row[None], self.last_ns, NO_JOINTS,
-                     NO_JOINTS, codes, columns, latest)
-        if codes[0]:
-            exc = inputs.refusal(inputs.STRESS, row, codes[0], columns[0], stamp,
+        code, column = admit_stress(stamp, row, self.last_ns, latest)
+        if code:
+            exc = inputs.refusal(inputs.STRESS, row, code, column, stamp,
                                  self.last_ns[inputs.STRESS])
             stats.rejected[exc.reason] += 1
             stats.window_rejected += 1
@@ -447,9 +458,11 @@ class FatigueNode(Node):
             problems.append(f'{self.stats.window_rejected} samples refused')
         dropped = self.stress_gaps.dropped
         if dropped > self._dropped_reported:
-            problems.append(f'{dropped - self._dropped_reported} base-stress samples lost on '
-                            'the way (inferred from their stamps; the node falls behind?): '
-                            'the damage of their cycles is not counted')
+            where = ('deck samples its simulator did not get' if self.stress_sub is None
+                     else 'lost on the way; the node falls behind?')
+            problems.append(f'{dropped - self._dropped_reported} base-stress samples missing '
+                            f'({where}; inferred from their stamps): the damage of their '
+                            'cycles is not counted')
         self._dropped_reported = dropped
         if self.errors > self._reported_errors:
             problems.append(f'{self.errors - self._reported_errors} callback errors, the last: '
