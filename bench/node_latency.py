@@ -11,9 +11,13 @@ synthetic sea trial in real time (deck motion 200 Hz, joint commands 20 Hz, wind
 * the CPU the monitor process used over the stream (user + system of all its threads, % of
   one core);
 * the end-to-end latency from publishing a deck sample to receiving its base stress here;
+* the start: from starting the process to its first base stress received (the stream
+  already running; compiled code, grid and transitions cached by a start before);
 
-and each figure against its target. The machine is shared: the load average before and after
-is printed with the figures.
+and each figure against its target and as a ratio against a baseline run first in the same
+process on the same stream: ``bench/minimal_relay.py``, a minimal rclpy node that only
+republishes each deck sample as the two outputs (what DDS and rclpy cost a node on these
+topics). The machine is shared: the load average before and after is printed with the figures.
 
     python bench/node_latency.py [--duration 20] [--json]
 """
@@ -34,6 +38,43 @@ TARGETS = {'processing p99 (ms)': (2.0, 0.5), 'cpu (% of one core)': (25.0, 10.0
 """Figure: (target, aim)."""
 
 
+def percentile_ms(times_s, q):
+    return float(np.percentile(np.asarray(times_s) * 1e3, q))
+
+
+def run_stream(harness, process, events, ready):
+    """Publish ``events`` in real time to ``process`` once ``ready()``; the deck stamps sent
+    (with the time sent), the process's CPU share (% of one core) over the stream and the
+    time from its start to its first base stress received (s)."""
+    from g25_io import contract
+    from ros_streams import process_cpu_s, wait_until
+    started = time.monotonic()
+    ready()
+    sent = {}
+    cpu0, wall0 = process_cpu_s(process.pid), time.monotonic()
+    for topic, stamp_ns, msg in events:
+        delay = wall0 + (stamp_ns - events[0][1]) * 1e-9 - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        if topic == contract.DECK_IMU.name:
+            sent[stamp_ns] = time.monotonic()
+        harness.pubs[topic].publish(msg)
+    cpu1, wall1 = process_cpu_s(process.pid), time.monotonic()
+    wait_until(lambda: harness.count(contract.BASE_STRESS.name) > 0, 10.0, 'a base stress')
+    first = harness.received[contract.BASE_STRESS.name][0][0] - started
+    return sent, 100.0 * (cpu1 - cpu0) / (wall1 - wall0), first
+
+
+def latencies_ms(harness, sent):
+    from g25_io import contract
+    out = []
+    for received, msg in harness.received[contract.BASE_STRESS.name]:
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if stamp in sent:
+            out.append((received - sent[stamp]) * 1e3)
+    return np.array(out)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=20.0, help='stream length (s)')
@@ -44,50 +85,64 @@ def main():
                        'AMENT_PREFIX_PATH': sys.prefix,
                        'PYTHONPATH': os.pathsep.join(filter(None, [str(REPO),
                                                                    os.environ.get('PYTHONPATH')]))})
+    import subprocess
+
     import rclpy
 
     from g25_io import contract
-    from ros_streams import Harness, process_cpu_s, start_monitor, stop, trial_inputs
+    from ros_streams import Harness, start_monitor, stop, trial_inputs, wait_until
 
     rclpy.init()
     load_before = os.getloadavg()[0]
     events = trial_inputs(5.0, args.duration)
     with tempfile.TemporaryDirectory() as tmp:
         harness = Harness('bench')
-        monitor = start_monitor(dict(os.environ), {
-            'initial_telescope_m': 16.0, 'state_path': f'{tmp}/state.json',
-            'log_dir': f'{tmp}/logs'})
+        # The baseline: the minimal relay on the same stream.
+        times_path = Path(tmp) / 'relay_times.txt'
+        relay = subprocess.Popen([sys.executable, str(REPO / 'bench' / 'minimal_relay.py'),
+                                  '--ros-args', '-p', f'times_path:={times_path}'],
+                                 env=dict(os.environ))
+        try:
+            def relay_matched():
+                wait_until(lambda: all(p.get_subscription_count() for p in harness.pubs.values())
+                           and harness.subs[1].get_publisher_count(), 60.0, 'the relay')
+                time.sleep(1.0)  # its readers matching ours (best effort)
+            relay_sent, relay_cpu, relay_first = run_stream(harness, relay, events,
+                                                            relay_matched)
+            time.sleep(1.0)
+        finally:
+            stop(relay)
+        relay_times = [float(x) for x in times_path.read_text().split()]
+        relay_lat = latencies_ms(harness, relay_sent)
+        for name in harness.received:
+            harness.received[name].clear()
+        # The monitor once to fill the caches, then timed.
+        parameters = {'initial_telescope_m': 16.0, 'state_path': f'{tmp}/state.json',
+                      'log_dir': f'{tmp}/logs'}
+        warm = start_monitor(dict(os.environ), parameters)
         try:
             harness.wait_connected(timeout=120.0)
-            sent = {}
-            cpu0, wall0 = process_cpu_s(monitor.pid), time.monotonic()
-            for topic, stamp_ns, msg in events:
-                delay = wall0 + (stamp_ns - events[0][1]) * 1e-9 - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-                if topic == contract.DECK_IMU.name:
-                    sent[stamp_ns] = time.monotonic()
-                harness.pubs[topic].publish(msg)
-            cpu1, wall1 = process_cpu_s(monitor.pid), time.monotonic()
+        finally:
+            stop(warm)
+        time.sleep(2.0)
+        monitor = start_monitor(dict(os.environ), parameters)
+        try:
+            sent, cpu, first = run_stream(harness, monitor, events,
+                                          lambda: harness.wait_connected(timeout=120.0))
             time.sleep(1.5)  # the last outputs and a diagnostics window
         finally:
             stop(monitor)
             harness.close()
-    latencies = []
-    for received, msg in harness.received[contract.BASE_STRESS.name]:
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if stamp in sent:
-            latencies.append((received - sent[stamp]) * 1e3)
+    lat = latencies_ms(harness, sent)
     windows = [{kv.key: kv.value for kv in s.values}
                for _, arr in harness.received[contract.DIAGNOSTICS.name] for s in arr.status
                if s.name == '/simulator_node']
     windows = [w for w in windows if 'deck/imu callback_ms p50' in w]
     total = windows[-1]
-    lat = np.array(latencies)
     result = {
         'duration_s': args.duration,
         'deck_samples_sent': len(sent),
-        'base_stress_received': len(latencies),
+        'base_stress_received': int(lat.size),
         'callback_ms': {
             'p50': float(total['deck/imu callback_ms p50 since start']),
             'p99': float(total['deck/imu callback_ms p99 since start']),
@@ -95,12 +150,25 @@ def main():
             'worst_window_p99': max(float(w['deck/imu callback_ms p99']) for w in windows),
             'max': max(float(w['deck/imu callback_ms max']) for w in windows),
             'windows': len(windows)},
-        'cpu_percent_of_one_core': 100.0 * (cpu1 - cpu0) / (wall1 - wall0),
+        'cpu_percent_of_one_core': cpu,
         'end_to_end_ms': {'p50': float(np.percentile(lat, 50)),
                           'p99': float(np.percentile(lat, 99)), 'max': float(lat.max())},
+        'start_to_first_output_s': first,
+        'baseline_minimal_relay': {
+            'callback_ms': {'p50': percentile_ms(relay_times, 50),
+                            'p99': percentile_ms(relay_times, 99)},
+            'cpu_percent_of_one_core': relay_cpu,
+            'end_to_end_ms': {'p50': float(np.percentile(relay_lat, 50)),
+                              'p99': float(np.percentile(relay_lat, 99))},
+            'start_to_first_output_s': relay_first},
         'cpu_count': os.cpu_count(),
         'load_average_1min': {'before': load_before, 'after': os.getloadavg()[0]},
     }
+    base = result['baseline_minimal_relay']
+    result['x_baseline'] = {
+        'callback p99': result['callback_ms']['p99'] / base['callback_ms']['p99'],
+        'cpu': cpu / base['cpu_percent_of_one_core'],
+        'start to first output': first / relay_first}
     rclpy.try_shutdown()
     if args.json:
         print(json.dumps(result))

@@ -13,8 +13,10 @@ then in the same run times
   and, within the simulation, the Newmark transitions a Simulator factorizes on the first
   use of each configuration (timed by wrapping ``PlaneSystem.add_transition``).
 
-Each is printed as a multiple of real time (bag duration / wall time) and as a share of
-the whole. Usage: ``python bench/replay.py [--duration S] [--repeat N] [--profile]``
+Each is printed as a multiple of real time (bag duration / wall time), as a share of the
+whole, and against a reference run on the same bag in the same process: decoding against
+rosbags' ``deserialize_cdr`` of every message (``bench/bag_decode.py``), the simulation
+against the bound of a modal simulator of this size (``bench/reference.py``). Usage: ``python bench/replay.py [--duration S] [--repeat N] [--profile]``
 """
 import argparse
 import cProfile
@@ -32,6 +34,8 @@ from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, replay, seatrial
 from g25_io.params_file import load_params
+from bag_decode import rosbags_decode
+from reference import modal_filter_bank_rate
 
 TARGET, FLOOR = 1000.0, 200.0
 """Issue 6: at least 200x real time for the whole pipeline, target 1000x."""
@@ -128,6 +132,8 @@ def main():
         acc, t_count = best(count, args.repeat)
         assert acc.governing_damage == record.accumulator.governing_damage
 
+        _, t_rosbags = best(lambda: rosbags_decode(bag), 1)
+        bound = modal_filter_bank_rate(duration)
         n = sum(result['messages'].values())
         print(f'bag: {duration:.0f} s of a compensated sea trial, MCAP {size:.1f} MB, {n:,} '
               f'messages ({", ".join(f"{k} {v:,}" for k, v in result["messages"].items())}); '
@@ -144,10 +150,15 @@ def main():
                  ('  counting (MinerAccumulator, 1 s chunks)', t_count),
                  ('  rest (refusal warnings, outputs, summary)',
                   max(whole - t_read - t_sim - t_count, 0.0))]
-        print(f'{"part":46s} {"wall s":>8s} {"x real time":>12s} {"share":>7s}')
+        reference = {rows[1][0]: duration / t_rosbags, rows[0][0]: bound,
+                     '  simulation (input rows + stream rule + kernel)': bound}
+        print(f'references: rosbags decode {duration / t_rosbags:.0f}x real time; '
+              f'20 modal filters (the bound) {bound:.0f}x\n')
+        print(f'{"part":46s} {"wall s":>8s} {"x real time":>12s} {"share":>7s} {"x ref":>7s}')
         for name, t in rows:
-            print(f'{name:46s} {t:8.3f} {duration / t if t else float("inf"):12.0f} '
-                  f'{t / whole:7.1%}')
+            rate = duration / t if t else float('inf')
+            ratio = f'{rate / reference[name]:7.3f}' if name in reference else ''
+            print(f'{name:46s} {t:8.3f} {rate:12.0f} {t / whole:7.1%} {ratio}')
         factor = duration / whole
         verdict = ('meets the target' if factor >= TARGET else
                    'meets the floor, below the target' if factor >= FLOOR else 'BELOW THE FLOOR')

@@ -5,7 +5,8 @@ Three workloads, all planes on: (a) fixed length under deck motion, (b) telescop
 deck motion, gusty wind). Each runs on the node's path (one call per message) and on the
 replay's (the whole stream in one push), both through the stream rule, printed as real-time factor and as a ratio against a naive
 baseline measured in the same process: the full finite-element model of both planes with a
-full Newmark solve every step (no modal reduction), fed the same loads.
+full Newmark solve every step (no modal reduction), fed the same loads; and against the
+bound of a modal simulator of this size (``bench/reference.py``: a bank of 20 modal filters).
 
 Usage: python bench/simulator.py [--seconds 120]
 """
@@ -24,6 +25,7 @@ from g25_dynamics.newmark import Newmark  # noqa: E402
 from g25_dynamics.simulator import Simulator, SimulatorConfig  # noqa: E402
 from g25_dynamics.stream import GangwayStream  # noqa: E402
 from g25_io.params_file import load_params  # noqa: E402
+from reference import modal_filter_bank_rate  # noqa: E402
 
 RATE_HZ = 200.0
 
@@ -133,9 +135,13 @@ def main():
     config = SimulatorConfig()
     Simulator(params, config).advance_deck_samples(*deck_motion(1.0))  # build grid, compile
     baseline = naive_baseline(params, min(args.seconds, 20.0), config.time_step_s)
+    bound = modal_filter_bank_rate()
     print(f'internal step {config.time_step_s * 1e3:.2f} ms, 200 Hz input, one core')
-    print(f'{"workload":58s} {"x real time":>12s} {"x baseline":>11s}')
-    print(f'{"naive: full FE, full Newmark solve every step":58s} {baseline:12.1f} {1.0:11.1f}')
+    print(f'{"workload":58s} {"x real time":>12s} {"x baseline":>11s} {"of bound":>9s}')
+    print(f'{"naive: full FE, full Newmark solve every step":58s} {baseline:12.1f} {1.0:11.1f} '
+          f'{baseline / bound:9.4f}')
+    print(f'{"bound: 20 modal filters (scipy lfilter)":58s} {bound:12.1f} '
+          f'{bound / baseline:11.1f} {1.0:9.4f}')
     lo, hi = params.extension.retracted_length_m, params.extension.extended_length_m
     loads = (('(a) fixed length, deck motion', workload(params, args.seconds), hi),
              ('(b) telescoping 16-25 m, deck motion', workload(params, args.seconds, True), lo),
@@ -144,7 +150,8 @@ def main():
     for name, messages, start in loads:
         for path, measure in (('per message', per_message), ('stream', whole_stream)):
             value = measure(params, config, messages, args.seconds, start)
-            print(f'{name + ", " + path:58s} {value:12.1f} {value / baseline:11.1f}')
+            print(f'{name + ", " + path:58s} {value:12.1f} {value / baseline:11.1f} '
+                  f'{value / bound:9.4f}')
 
 
 if __name__ == '__main__':

@@ -85,11 +85,13 @@ KernelState = namedtuple('KernelState', [
 KernelOptions = namedtuple('KernelOptions', [
     'dt', 'cutoff_hz', 'speed_resolution', 'wind_resolution', 'drag_factor', 'grid_origin',
     'grid_spacing', 'gravity', 'quadratic_drag', 'luff_torque_driven', 'slew_torque_driven',
-    'dead_weight', 'luff_drive_torque', 'slew_drive_torque', 'wind_point_spacing'])
+    'dead_weight', 'luff_drive_torque', 'slew_drive_torque', 'wind_point_spacing', 'newmark'])
 """Constants of a configuration: step (s), angular-acceleration cut-off (Hz), speed and wind
 resolutions (m/s), 1/2 rho C_D L_eff, first grid length and spacing (m), g (m/s^2), the drive
 and drag switches, the luff and slew drive torques (N m: the limits of the drives, which also
-carry the dead-weight moment), the spacing of a wind field's points along the boom (m)."""
+carry the dead-weight moment), the spacing of a wind field's points along the boom (m), and
+the Newmark constants a0, a2, a3, a6, a7 of the step (thesis App. B.4,
+:func:`g25_dynamics.newmark.newmark_constants`)."""
 
 PlaneTables = namedtuple('PlaneTables', [
     'outputs', 'residual', 'up', 'down', 'dead_weight', 'node_velocity', 'node_wind',
@@ -236,18 +238,27 @@ def field_mean(field, length, spacing):
 
 
 @numba.njit(cache=True, inline='always')
-def _transition(A, B, z, loads, n_loads, scratch):
+def _newmark_step(A, B, z, loads, n_loads, newmark, scratch):
     """z <- A z + B s, the Newmark step (in place, through ``scratch``) with the first
-    ``n_loads`` load columns (the rest zero): explicit loops, as the matrices are small (at
-    most 3 x 41 rows) and a BLAS call per step costs more."""
-    for r in range(z.size):
+    ``n_loads`` load columns (the rest zero). Only the displacement rows of the transition
+    are dense (:meth:`g25_dynamics.newmark.Newmark.transition`); the acceleration and
+    velocity follow from the new displacement as in the step itself (App. B.4:
+    ẍ' = a0 (x' - x) - a2 ẋ - a3 ẍ, ẋ' = ẋ + a6 ẍ + a7 ẍ'), a third of the work of the
+    whole map. Explicit loops: the matrices are small (at most 14 x 42) and a BLAS call per
+    step costs more."""
+    a0, a2, a3, a6, a7 = newmark
+    n = z.size // 3
+    for r in range(n):
         total = 0.0
-        for c in range(z.size):
+        for c in range(3 * n):
             total += A[r, c] * z[c]
         for c in range(n_loads):
             total += B[r, c] * loads[c]
         scratch[r] = total
-    z[:] = scratch
+    for r in range(n):
+        x, v, acc = z[r], z[n + r], z[2 * n + r]
+        acc_next = a0 * (scratch[r] - x) - a2 * v - a3 * acc
+        z[r], z[n + r], z[2 * n + r] = scratch[r], v + a6 * acc + a7 * acc_next, acc_next
 
 
 @numba.njit(cache=True, inline='always')
@@ -355,7 +366,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     awaiting, efforts, last = state.awaiting_deck, state.efforts, state.last
     tip_force, wind_field = state.tip_force_n, state.wind_field
     node_position = horizontal.node_position
-    f, scratch_v, scratch_h = np.empty(3), np.empty(z_v.size), np.empty(z_h.size)
+    f, moved = np.empty(3), np.empty((3, 3))
+    scratch = np.empty(max(z_v.size, z_h.size) // 3)
     dt = options.dt
     torque_v, torque_h = options.luff_torque_driven, options.slew_torque_driven
     n_v_all, n_h_all = z_v.size // 3, z_h.size // 3
@@ -386,7 +398,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
         stepped = False
         while steps[0] < target:
             # Drives (kinematic ones: a torque-driven angle is a state of its plane).
-            moved = drives[:3].copy()
+            moved[:] = drives[:3]
             for j in range(3):
                 if not ((j == 0 and torque_v) or (j == 1 and torque_h)):
                     reference = servo_reference(drives[TARGET, j], drives[COMMAND_RATE, j],
@@ -502,11 +514,11 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
             for c in range(modes_h):
                 loads_h[winch_h + c] = speed_rate * z_h[offset_h + c]
             accelerating = speed_rate != 0.0
-            _transition(A_v[slot_vertical], B_v[slot_vertical], z_v, loads_v,
-                        loads_v.size if accelerating else winch_v, scratch_v)
-            _transition(A_h[slot_horizontal], B_h[slot_horizontal], z_h, loads_h,
-                        loads_h.size if accelerating or options.quadratic_drag else winch_h,
-                        scratch_h)
+            _newmark_step(A_v[slot_vertical], B_v[slot_vertical], z_v, loads_v,
+                          loads_v.size if accelerating else winch_v, options.newmark, scratch)
+            _newmark_step(A_h[slot_horizontal], B_h[slot_horizontal], z_h, loads_h,
+                          loads_h.size if accelerating or options.quadratic_drag else winch_h,
+                          options.newmark, scratch)
             if torque_v:
                 drives[POSITION, 0] = drives[TARGET, 0] = z_v[0]
                 drives[VELOCITY, 0], drives[ACCELERATION, 0] = z_v[n_v_all], z_v[2 * n_v_all]

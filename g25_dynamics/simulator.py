@@ -40,6 +40,7 @@ import numpy as np
 
 from g25_dynamics import beam, inputs, kernel, reduction, transitions, turbulence
 from g25_dynamics.joints import JOINT_NAMES, tracking_state
+from g25_dynamics.newmark import newmark_constants
 
 
 @dataclass(frozen=True)
@@ -215,7 +216,9 @@ class Simulator:
             slew_torque_driven=self.horizontal.torque_driven,
             dead_weight=config.dead_weight, luff_drive_torque=j.luff_torque_n_m,
             slew_drive_torque=j.slew_torque_n_m,
-            wind_point_spacing=self.wind_points_m[1])
+            wind_point_spacing=self.wind_points_m[1],
+            newmark=tuple(float(a) for a in newmark_constants(
+                config.time_step_s, config.beta, config.gamma)[[0, 2, 3, 6, 7]]))
         drives[kernel.MAX_ACCELERATION] = self._drive_accelerations(positions, deck)
         v_loads, h_loads = self._static_loads(tip_force_n, positions, velocities, deck)
         self.state = kernel.KernelState(

@@ -55,6 +55,13 @@ passed its stamp); per deck sample applied its stamp (int ns), its outputs (m, 9
 
 _NONE = np.iinfo(np.int64).min
 
+def _spread(at, values, fill):
+    """``values`` placed at rows ``at`` (increasing) of an array ``fill`` elsewhere."""
+    out = np.full((int(at[-1]) + 1,) + values.shape[1:], fill, dtype=values.dtype)
+    out[at] = values
+    return out
+
+
 class GangwayStream:
     """One gangway's inputs under the stream rule.
 
@@ -169,6 +176,11 @@ class GangwayStream:
             t = (stamps_ns - self.origin_ns) * 1e-9
             return PushResult(codes, columns, np.zeros(1, bool), stamps_ns,
                               self.simulator.run_rows(t, kinds, rows), np.zeros(1, bool))
+        if (kinds.size == 1 and accepted[0] and self.started and self.window_ns
+                and not self._waiting[2].any()
+                and (kinds[0] != kernel.DECK
+                     or stamps_ns[0] - previous_deck_ns <= self.max_gap_ns)):
+            return self._apply_one(int(kinds[0]), int(stamps_ns[0]), rows, codes, columns)
         return self._apply(kinds, stamps_ns, rows, codes, columns, previous_ns,
                            commands_before=commands_before)
 
@@ -286,6 +298,47 @@ class GangwayStream:
             self.applied_ns = int(run_ns[-1])
         return PushResult(codes, columns, late, run_ns, outputs, deck_start[applied])
 
+    def _apply_one(self, kind, stamp, rows, codes, columns):
+        """:meth:`_apply` for one admitted row of a running record with a reorder window and
+        no record start waiting (the node's steady state), in fewer array operations: the
+        same rule (``test_stream.py`` checks it against whole pushes)."""
+        self.newest_ns = newest = max(self.newest_ns, stamp)
+        wait_ns, wait_rows, wait_start = self._waiting
+        seq, held_ns, held_kinds, held_rows = self._held
+        late = False
+        if kind == kernel.DECK:
+            wait_ns, wait_rows = np.append(wait_ns, stamp), np.concatenate([wait_rows, rows])
+            wait_start = np.append(wait_start, False)
+        else:
+            late = stamp <= self.applied_ns  # the deck had passed its stamp
+            seq, held_ns = np.append(seq, 0), np.append(held_ns, stamp)
+            held_kinds, held_rows = np.append(held_kinds, kind), np.concatenate([held_rows, rows])
+        # Applied: the deck samples a window before the newest stamp (stamps increase).
+        k = int(np.searchsorted(wait_ns, newest - self.window_ns, side='right'))
+        if late:  # the window grows after the push, as in _apply
+            self.window_ns = min(self.max_window_ns, max(self.window_ns,
+                                                         self.base_window_ns + newest - stamp))
+        self._waiting = (wait_ns[k:], wait_rows[k:], wait_start[k:])
+        run_ns = wait_ns[:k]
+        release = np.searchsorted(run_ns, held_ns, side='left')
+        keep = release >= k
+        self._held = (seq[keep] - 1, held_ns[keep], held_kinds[keep], held_rows[keep])
+        if k == 0:
+            return PushResult(codes, columns, np.array([late]), run_ns,
+                              np.empty((0, kernel.OUTPUTS)), np.zeros(0, bool))
+        go = ~keep
+        kind_all = np.concatenate([held_kinds[go], np.full(k, kernel.DECK)])
+        stamp_all = np.concatenate([held_ns[go], run_ns])
+        group = np.concatenate([release[go], np.arange(k)])
+        arrival = np.concatenate([seq[go], np.zeros(k, np.int64)])
+        order = np.lexsort((arrival, kind_all == kernel.WIND, stamp_all, kind_all == kernel.DECK,
+                            group))
+        outputs = self._run(kind_all[order], stamp_all[order],
+                            np.concatenate([held_rows[go], wait_rows[:k]])[order],
+                            np.zeros(k, bool))
+        self.applied_ns = int(run_ns[-1])
+        return PushResult(codes, columns, np.array([late]), run_ns, outputs, np.zeros(k, bool))
+
     def _run(self, kinds, stamps_ns, rows, record_start):
         """Apply ordered rows record by record, restarting the simulator where one starts;
         returns the outputs at the deck rows."""
@@ -310,10 +363,12 @@ class GangwayStream:
                 # first (within a deck gap the deck held), or at the time reached if later.
                 # Joint rows keep their own stamps (the drives' command intervals).
                 t = (stamps_ns[lo:hi] - self.origin_ns) * 1e-9
-                other = np.flatnonzero(segment != kernel.DECK)
-                segment = np.insert(segment, other, kernel.ADVANCE)
-                segment_rows = np.insert(segment_rows, other, 0.0, axis=0)
-                t = np.insert(t, other, t[other])
+                other = segment != kernel.DECK
+                at = np.arange(hi - lo) + np.cumsum(other)  # each row after its ADVANCE
+                advance = at[other] - 1
+                segment, segment_rows, t = _spread(at, segment, kernel.ADVANCE), \
+                    _spread(at, segment_rows, 0.0), _spread(at, t, 0.0)
+                t[advance] = t[advance + 1]
                 timed = segment != kernel.JOINTS
                 t[timed] = np.maximum.accumulate(np.maximum(t[timed], self.simulator.time_s))
             out = self.simulator.run_rows(t, segment, segment_rows)

@@ -7,8 +7,8 @@ eq. 4.7, 4.8, k_r at the hinge) or its lowest modes with Kelvin-Voigt damping C 
 import numpy as np
 import pytest
 
-from g25_dynamics import beam, reduction
-from g25_dynamics.newmark import Newmark, integrate_rk45
+from g25_dynamics import beam, kernel, reduction
+from g25_dynamics.newmark import Newmark, integrate_rk45, newmark_constants
 from g25_dynamics.simulator import SimulatorConfig
 from g25_io.params_file import load_params
 
@@ -48,6 +48,28 @@ def test_transition_map_equals_the_step():
         stepped = np.concatenate(integrator.step(x, v, a, force))
         mapped = A @ np.concatenate([x, v, a]) + B @ force
         assert np.allclose(mapped, stepped, rtol=1e-9, atol=1e-12 * np.abs(stepped).max())
+
+
+def test_the_kernel_step_equals_the_transition_map():
+    """The simulator's step (``kernel._newmark_step``: the displacement rows of the map, the
+    velocity and acceleration from Newmark's own relations) equals z' = A z + B s, also with
+    the rigid rotation of a torque drive coupled through the mass matrix, and loads beyond
+    ``n_loads`` left out."""
+    rng = np.random.default_rng(2)
+    C = beam.damping_matrix(VERTICAL.K, ETA)
+    n = VERTICAL.size
+    M = VERTICAL.M.copy()
+    M[0, 1:] = M[1:, 0] = rng.standard_normal(n - 1) * 1e-3 * M[0, 0]  # a coupled coordinate
+    for beta, gamma in ((0.25, 0.5), (0.3025, 0.6)):
+        A, B = Newmark(M, C, VERTICAL.K, DT, beta, gamma).transition()
+        B = B @ rng.standard_normal((n, 4))
+        z = np.concatenate([rng.standard_normal(n) * s for s in (1e-3, 1e-2, 1e-1)])
+        loads = rng.standard_normal(4) * 100.0
+        constants = tuple(newmark_constants(DT, beta, gamma)[[0, 2, 3, 6, 7]])
+        stepped = z.copy()
+        kernel._newmark_step(A, B, stepped, loads, 3, constants, np.empty(n))
+        mapped = A @ z + B[:, :3] @ loads[:3]
+        assert np.allclose(stepped, mapped, rtol=1e-9, atol=1e-9 * np.abs(mapped).max())
 
 
 def test_newmark_matches_rk45_under_base_excitation():
