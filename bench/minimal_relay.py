@@ -8,7 +8,6 @@ callback as the simulator node does and writes the times (s, one per line) to th
 
     python bench/minimal_relay.py --ros-args -p times_path:=FILE
 """
-import signal
 import sys
 import time
 from pathlib import Path
@@ -57,14 +56,14 @@ class MinimalRelay(Node):
 def main():
     rclpy.init()
     node = MinimalRelay()
-    signal.signal(signal.SIGINT, lambda *a: rclpy.try_shutdown())
     try:
         rclpy.spin(node)
-    except ExternalShutdownException:  # SIGINT shut the context down
+    except (KeyboardInterrupt, ExternalShutdownException):  # SIGINT
         pass
     path = node.get_parameter('times_path').value
     if path:
         Path(path).write_text(''.join(f'{t!r}\n' for t in node.times))
+    rclpy.try_shutdown()
 
 
 if __name__ == '__main__':
