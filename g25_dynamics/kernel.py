@@ -109,12 +109,18 @@ levels, wind levels)."""
 @numba.njit(cache=True)
 def boom_axes(luff, slew):
     """Unit vectors x_b, y_b, z_b of the luffed, slewed boom in frame ``deck`` (3, 3)."""
-    cs, ss, cl, sl = math.cos(slew), math.sin(slew), math.cos(luff), math.sin(luff)
     axes = np.empty((3, 3))
+    _fill_boom_axes(axes, luff, slew)
+    return axes
+
+
+@numba.njit(cache=True, inline='always')
+def _fill_boom_axes(axes, luff, slew):
+    """:func:`boom_axes` into ``axes`` (the step loop allocates nothing)."""
+    cs, ss, cl, sl = math.cos(slew), math.sin(slew), math.cos(luff), math.sin(luff)
     axes[0, 0], axes[0, 1], axes[0, 2] = cs, ss, 0.0
     axes[1, 0], axes[1, 1], axes[1, 2] = -cl * ss, cl * cs, sl
     axes[2, 0], axes[2, 1], axes[2, 2] = sl * ss, -sl * cs, cl
-    return axes
 
 
 @numba.njit(cache=True)
@@ -135,14 +141,20 @@ def _project(z, n_all, offset, P):
 
 @numba.njit(cache=True)
 def _plane_outputs(z, n_all, torque, sign, out, res, loads):
-    """Reported quantities of a plane: c Φ q plus the static correction of the loads."""
-    k = res.shape[1]
-    eff = loads[:k].copy()
-    offset = 0
-    if torque:
-        eff[1] += sign * z[2 * n_all]  # the rigid acceleration loads the truncated modes
-        offset = 1
-    return out @ z[offset:offset + out.shape[1]] + res @ eff
+    """Reported quantities of a plane: c Φ q plus the static correction of the loads (the
+    rigid acceleration of a torque drive loads the truncated modes as the deck's does).
+    Explicit loops: a BLAS call per product costs more at these sizes (at most 7 x 10)."""
+    offset = 1 if torque else 0
+    result = np.empty(out.shape[0])
+    for r in range(out.shape[0]):
+        total = 0.0
+        for c in range(out.shape[1]):
+            total += out[r, c] * z[offset + c]
+        for c in range(res.shape[1]):
+            load = loads[c] + sign * z[2 * n_all] if torque and c == 1 else loads[c]
+            total += res[r, c] * load
+        result[r] = total
+    return result
 
 
 @numba.njit(cache=True)
@@ -366,7 +378,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     awaiting, efforts, last = state.awaiting_deck, state.efforts, state.last
     tip_force, wind_field = state.tip_force_n, state.wind_field
     node_position = horizontal.node_position
-    f, moved = np.empty(3), np.empty((3, 3))
+    f, moved, axes, end_axes = np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     scratch = np.empty(max(z_v.size, z_h.size) // 3)
     dt = options.dt
     torque_v, torque_h = options.luff_torque_driven, options.slew_torque_driven
@@ -412,7 +424,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                                       / options.grid_spacing)), 0), last_index)
             speed_level = min(max(int(round(moved[VELOCITY, 2] / options.speed_resolution)),
                                   -speed_top), speed_top)
-            axes = boom_axes(moved[POSITION, 0], moved[POSITION, 1])
+            _fill_boom_axes(axes, moved[POSITION, 0], moved[POSITION, 1])
             normal = _dot3(deck[WIND_VELOCITY], axes[0])
             wind_level = 0 if options.quadratic_drag else min(
                 int(round(abs(normal) / options.wind_resolution)), wind_top)
@@ -441,7 +453,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                     luff_end = z_v[0] + dt * z_v[n_v_all] + 0.5 * dt * dt * z_v[2 * n_v_all]
                 if torque_h:
                     slew_end = z_h[0] + dt * z_h[n_h_all] + 0.5 * dt * dt * z_h[2 * n_h_all]
-                ends = boom_axes(luff_end, slew_end)
+                _fill_boom_axes(end_axes, luff_end, slew_end)
+                ends = end_axes
             length = moved[POSITION, 2]
             weight_v = dead_weight_moment(moment_v, length, options.grid_origin,
                                           options.grid_spacing, _dot3(deck[GRAVITY], ends[2]))
