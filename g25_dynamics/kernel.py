@@ -256,7 +256,7 @@ def _newmark_step(A, B, z, loads, n_loads, newmark, scratch):
     are dense (:meth:`g25_dynamics.newmark.Newmark.transition`); the acceleration and
     velocity follow from the new displacement as in the step itself (App. B.4:
     ẍ' = a0 (x' - x) - a2 ẋ - a3 ẍ, ẋ' = ẋ + a6 ẍ + a7 ẍ'), a third of the work of the
-    whole map. Explicit loops: the matrices are small (at most 14 x 42) and a BLAS call per
+    whole map. Explicit loops: the matrices are small (a dozen rows) and a BLAS call per
     step costs more."""
     a0, a2, a3, a6, a7 = newmark
     n = z.size // 3

@@ -62,6 +62,19 @@ def _spread(at, values, fill):
     return out
 
 
+def _release_order(kinds, stamps_ns, arrivals, release, deck_ns, deck_arrivals):
+    """Joint and wind rows released before deck samples (``release``: the index of the deck
+    sample each goes before) merged with the deck samples: (kinds, stamps, order). Per deck
+    sample, the inputs it releases by stamp, joints before wind, by arrival; then the deck
+    sample itself."""
+    kind = np.concatenate([kinds, np.full(deck_ns.size, kernel.DECK)])
+    stamp = np.concatenate([stamps_ns, deck_ns])
+    group = np.concatenate([release, np.arange(deck_ns.size)])
+    arrival = np.concatenate([arrivals, deck_arrivals])
+    order = np.lexsort((arrival, kind == kernel.WIND, stamp, kind == kernel.DECK, group))
+    return kind, stamp, order
+
+
 class GangwayStream:
     """One gangway's inputs under the stream rule.
 
@@ -275,13 +288,8 @@ class GangwayStream:
         keep = release >= run_ns.size
         self._held = (seq[keep] - n, held_ns[keep], held_kinds[keep], held_rows[keep])
         go = ~keep
-        kind = np.concatenate([held_kinds[go], np.full(run_ns.size, kernel.DECK)])
-        stamp = np.concatenate([held_ns[go], run_ns])
-        group = np.concatenate([release[go], np.arange(run_ns.size)])
-        arrival = np.concatenate([seq[go], run_due])
-        # Per deck sample: the inputs it releases by stamp, joints before wind, by arrival;
-        # then the deck sample itself.
-        order = np.lexsort((arrival, kind == kernel.WIND, stamp, kind == kernel.DECK, group))
+        kind, stamp, order = _release_order(held_kinds[go], held_ns[go], seq[go], release[go],
+                                            run_ns, run_due)
         if run_ns.size and not self.started and (held_kinds == kernel.JOINTS).any():
             # The first record starts at the first joint command's pose and in the motion
             # of the first two (the second may be stamped after its first deck sample).
@@ -327,12 +335,8 @@ class GangwayStream:
             return PushResult(codes, columns, np.array([late]), run_ns,
                               np.empty((0, kernel.OUTPUTS)), np.zeros(0, bool))
         go = ~keep
-        kind_all = np.concatenate([held_kinds[go], np.full(k, kernel.DECK)])
-        stamp_all = np.concatenate([held_ns[go], run_ns])
-        group = np.concatenate([release[go], np.arange(k)])
-        arrival = np.concatenate([seq[go], np.zeros(k, np.int64)])
-        order = np.lexsort((arrival, kind_all == kernel.WIND, stamp_all, kind_all == kernel.DECK,
-                            group))
+        kind_all, stamp_all, order = _release_order(held_kinds[go], held_ns[go], seq[go],
+                                                    release[go], run_ns, np.zeros(k, np.int64))
         outputs = self._run(kind_all[order], stamp_all[order],
                             np.concatenate([held_rows[go], wait_rows[:k]])[order],
                             np.zeros(k, bool))

@@ -328,8 +328,8 @@ def _interrupt(signum, frame):
 
 def run(factories, args=None, connect=None):
     """The executables' ``main``: rclpy.init, make the nodes (``factories``, in order),
-    ``connect(*nodes)`` if given, spin them together, then shut each down (its ``shutdown()``, if any: the fatigue node saves)
-    and destroy it. rclpy's own signal handlers are not installed: they would shut the
+    ``connect(*nodes)`` if given, spin them together, then shut each down (its
+    ``shutdown()``, if any: the fatigue node saves) and destroy it. rclpy's own signal handlers are not installed: they would shut the
     context down under whatever runs (:func:`spin`). SIGINT or SIGTERM before the spin (a
     first start compiles) ends the process quietly, status 0; a bad start-up parameter is
     :class:`ParameterError` (exit 2)."""
