@@ -66,10 +66,18 @@ def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path, 
     def counters():
         return harness.values('/fatigue_node')
 
-    def wait_matched(what):
+    def readers():
+        return {bytes(i.endpoint_gid) for i in harness.node.get_subscriptions_info_by_topic(
+            '/' + contract.BASE_STRESS.name) if i.node_name != harness.node.get_name()}
+
+    def wait_matched(what, stale=frozenset()):
         # Spinning and its reader matched to our writer (the node says so): a sample sent
-        # before the match would reach no reader (volatile) and never be counted.
+        # before the match would reach no reader (volatile) and never be counted. After a
+        # restart the stopped node's last diagnostics and reader may still be on hand here,
+        # so wait for a status that has received nothing yet and a reader not seen before.
         wait_until(lambda: counters().get(matched, '0') != '0'
+                   and counters().get(f'{contract.BASE_STRESS.name} received') == '0'
+                   and readers() - stale and not readers() & stale
                    and publisher.get_subscription_count() > 0, 60.0, what)
     try:
         wait_matched('the fatigue node')
@@ -87,12 +95,13 @@ def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path, 
                    10.0, 'the counters')
         assert counters()[f'{rejected} {reason}'] == '1'
         assert counters()[rejected] == '1'
+        stale = readers()
         assert stop(node) == 0
         # Restart: a sample from before the resumed state's last one is refused, the rest go on.
         node = start_monitor(ros_env, parameters, module='g25_monitor.nodes.fatigue_node',
                              log_path=tmp_path / 'node.log')
         harness.reset()
-        wait_matched('the restarted node')
+        wait_matched('the restarted node', stale)
         send([stress_msg(t[440], 1e8, 1e8)]
              + [stress_msg(s, x, 0.5 * x) for s, x in zip(t[450:], sigma[450:])])
         wait_until(lambda: describe(harness)['samples'] == 600, 60.0, '600 samples counted')
