@@ -95,7 +95,7 @@ the Newmark constants a0, a2, a3, a6, a7 of the step (thesis App. B.4,
 
 PlaneTables = namedtuple('PlaneTables', [
     'outputs', 'residual', 'up', 'down', 'dead_weight', 'node_velocity', 'node_wind',
-    'node_position', 'inertia', 'dead_weight_moment', 'slot', 'A', 'B'])
+    'node_position', 'inertia', 'dead_weight_moment', 'slot', 'A', 'B', 'decoupled'])
 """Tables of one plane indexed by grid point: ``outputs`` (G, m, n), ``residual`` (G, m, k),
 transfers ``up``/``down`` (G-1, n, n), ``dead_weight`` (G, m) static output per unit
 gravity, ``node_velocity``/``node_wind`` (quadratic drag, horizontal), ``node_position``
@@ -103,7 +103,8 @@ gravity, ``node_velocity``/``node_wind`` (quadratic drag, horizontal), ``node_po
 the drive axis, ``dead_weight_moment`` (G, 1 + n): the boom's weight moment about it per unit
 gravity (kg m, :func:`g25_dynamics.beam.dead_weight_moment`), then the mass centre's
 displacement normal to the boom per modal coordinate (kg, ∫ ρA w dy = Φᵀ M r); transitions ``A`` (C, 3N, 3N), ``B`` (C, 3N, K) in slots ``slot`` (G, speed
-levels, wind levels)."""
+levels, wind levels); ``decoupled`` (C,): whether a transition's displacement rows couple
+each coordinate with itself only (:func:`g25_dynamics.transitions.decoupled`)."""
 
 
 @numba.njit(cache=True)
@@ -123,6 +124,15 @@ def _fill_boom_axes(axes, luff, slew):
     axes[2, 0], axes[2, 1], axes[2, 2] = sl * ss, -sl * cs, cl
 
 
+@numba.njit(cache=True, inline='always')
+def _axes_at(axes, angles, luff, slew):
+    """:func:`_fill_boom_axes` unless ``axes`` already hold those of ``angles`` (luff, slew:
+    updated; NaN at first): at rest or at a fixed pose a step then takes no trigonometry."""
+    if luff != angles[0] or slew != angles[1]:
+        _fill_boom_axes(axes, luff, slew)
+        angles[0], angles[1] = luff, slew
+
+
 @numba.njit(cache=True)
 def _dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -139,13 +149,13 @@ def _project(z, n_all, offset, P):
     return out
 
 
-@numba.njit(cache=True)
-def _plane_outputs(z, n_all, torque, sign, out, res, loads):
-    """Reported quantities of a plane: c Φ q plus the static correction of the loads (the
-    rigid acceleration of a torque drive loads the truncated modes as the deck's does).
-    Explicit loops: a BLAS call per product costs more at these sizes (at most 7 x 10)."""
+@numba.njit(cache=True, inline='always')
+def _plane_outputs(z, n_all, torque, sign, out, res, loads, result):
+    """Reported quantities of a plane into ``result``: c Φ q plus the static correction of
+    the loads (the rigid acceleration of a torque drive loads the truncated modes as the
+    deck's does). Explicit loops: a BLAS call per product costs more at these sizes (at most
+    7 x 10), and an array per output sample more than the products."""
     offset = 1 if torque else 0
-    result = np.empty(out.shape[0])
     for r in range(out.shape[0]):
         total = 0.0
         for c in range(out.shape[1]):
@@ -154,12 +164,12 @@ def _plane_outputs(z, n_all, torque, sign, out, res, loads):
             load = loads[c] + sign * z[2 * n_all] if torque and c == 1 else loads[c]
             total += res[r, c] * load
         result[r] = total
-    return result
 
 
-@numba.njit(cache=True)
-def dead_weight_outputs(table, length, grid_origin, grid_spacing, gravity_normal):
-    """Static dead-weight response at ``length`` (m), linear between grid lengths.
+@numba.njit(cache=True, inline='always')
+def _add_dead_weight(result, table, length, grid_origin, grid_spacing, gravity_normal):
+    """Add the static dead-weight response at ``length`` (m) to ``result``, linear between
+    grid lengths.
 
     ``table`` (G, m) is the static output per unit base acceleration at each grid length;
     ``gravity_normal`` (m/s^2) the component of the gravity reading normal to the boom.
@@ -167,7 +177,8 @@ def dead_weight_outputs(table, length, grid_origin, grid_spacing, gravity_normal
     exact length: it follows the telescope without the grid's steps.
     """
     i, j, w = _grid_point(table.shape[0], length, grid_origin, grid_spacing)
-    return -gravity_normal * ((1.0 - w) * table[i] + w * table[j])
+    for k in range(result.size):
+        result[k] += -gravity_normal * ((1.0 - w) * table[i, k] + w * table[j, k])
 
 
 @numba.njit(cache=True)
@@ -249,21 +260,26 @@ def field_mean(field, length, spacing):
     return total / count
 
 
-@numba.njit(cache=True, inline='always')
-def _newmark_step(A, B, z, loads, n_loads, newmark, scratch):
+@numba.njit(cache=True, fastmath={'reassoc', 'contract'})
+def _newmark_step(A, B, z, loads, n_loads, newmark, scratch, decoupled):
     """z <- A z + B s, the Newmark step (in place, through ``scratch``) with the first
     ``n_loads`` load columns (the rest zero). Only the displacement rows of the transition
     are dense (:meth:`g25_dynamics.newmark.Newmark.transition`); the acceleration and
     velocity follow from the new displacement as in the step itself (App. B.4:
     ẍ' = a0 (x' - x) - a2 ẋ - a3 ẍ, ẋ' = ẋ + a6 ẍ + a7 ẍ'), a third of the work of the
-    whole map. Explicit loops: the matrices are small (a dozen rows) and a BLAS call per
-    step costs more."""
+    whole map. ``decoupled``: each displacement row takes only its own coordinate's x, ẋ, ẍ
+    (classical modes at rest: the other entries are exact zeros). Explicit loops: the
+    matrices are small (a dozen rows) and a BLAS call per step costs more; the sums may be
+    reassociated (vectorized), the one freedom given to the compiler here."""
     a0, a2, a3, a6, a7 = newmark
     n = z.size // 3
     for r in range(n):
         total = 0.0
-        for c in range(3 * n):
-            total += A[r, c] * z[c]
+        if decoupled:
+            total = A[r, r] * z[r] + A[r, n + r] * z[n + r] + A[r, 2 * n + r] * z[2 * n + r]
+        else:
+            for c in range(3 * n):
+                total += A[r, c] * z[c]
         for c in range(n_loads):
             total += B[r, c] * loads[c]
         scratch[r] = total
@@ -280,7 +296,7 @@ def _apply_deck(deck, deck_time_s, steps, awaiting_deck, row, stamp, options):
     first = awaiting_deck[0] == 1
     previous = steps[0] * options.dt if first else deck_time_s[1]
     interval = stamp - previous
-    omega = row[3:6].copy() if given & OMEGA_GIVEN else deck[ANGULAR_VELOCITY].copy()
+    omega = row[3:6] if given & OMEGA_GIVEN else deck[ANGULAR_VELOCITY]  # views: no array
     if not first and interval > 0:
         gain = 1.0 - math.exp(-2.0 * math.pi * options.cutoff_hz * interval)
         for c in range(3):
@@ -315,19 +331,19 @@ def _apply_joints(drives, efforts, row, options, stamp):
 
 @numba.njit(cache=True, inline='always')
 def _respond(z_v, z_h, drives, gravity, g, options, out_v, res_v, dead_v, out_h, res_h,
-             dead_h, loads_v, loads_h, last):
+             dead_h, loads_v, loads_h, last, v, h, axes, angles):
     """The response at the time reached into ``last``: both planes at grid point ``g``, dead
-    weight added when on."""
-    v = _plane_outputs(z_v, z_v.size // 3, options.luff_torque_driven, -1.0, out_v[g],
-                       res_v[g], loads_v)
-    h = _plane_outputs(z_h, z_h.size // 3, options.slew_torque_driven, 1.0, out_h[g],
-                       res_h[g], loads_h)
+    weight added when on (``v``, ``h``, ``axes`` with its ``angles``: buffers)."""
+    _plane_outputs(z_v, z_v.size // 3, options.luff_torque_driven, -1.0, out_v[g], res_v[g],
+                   loads_v, v)
+    _plane_outputs(z_h, z_h.size // 3, options.slew_torque_driven, 1.0, out_h[g], res_h[g],
+                   loads_h, h)
     if options.dead_weight:
-        axes = boom_axes(drives[POSITION, 0], drives[POSITION, 1])
-        v += dead_weight_outputs(dead_v, drives[POSITION, 2], options.grid_origin,
-                                 options.grid_spacing, _dot3(gravity, axes[2]))
-        h += dead_weight_outputs(dead_h, drives[POSITION, 2], options.grid_origin,
-                                 options.grid_spacing, _dot3(gravity, axes[0]))
+        _axes_at(axes, angles, drives[POSITION, 0], drives[POSITION, 1])
+        _add_dead_weight(v, dead_v, drives[POSITION, 2], options.grid_origin,
+                         options.grid_spacing, _dot3(gravity, axes[2]))
+        _add_dead_weight(h, dead_h, drives[POSITION, 2], options.grid_origin,
+                         options.grid_spacing, _dot3(gravity, axes[0]))
     last[0], last[1], last[2] = h[0], v[0], h[1]
     for c in range(3):
         last[3 + c] = h[2 + c]
@@ -340,7 +356,9 @@ def respond(state, options, vertical, horizontal, loads_v, loads_h):
     _respond(state.z_vertical, state.z_horizontal, state.drives, state.deck[GRAVITY],
              state.grid_index[0], options, vertical.outputs, vertical.residual,
              vertical.dead_weight, horizontal.outputs, horizontal.residual,
-             horizontal.dead_weight, loads_v, loads_h, state.last)
+             horizontal.dead_weight, loads_v, loads_h, state.last,
+             np.empty(vertical.outputs.shape[1]), np.empty(horizontal.outputs.shape[1]),
+             np.empty((3, 3)), np.full(2, np.nan))
 
 
 @numba.njit(cache=True)
@@ -369,6 +387,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                                       vertical.down)
     A_h, B_h, slot_h, up_h, down_h = (horizontal.A, horizontal.B, horizontal.slot,
                                       horizontal.up, horizontal.down)
+    decoupled_v, decoupled_h = vertical.decoupled, horizontal.decoupled
     inertia_v, inertia_h = vertical.inertia, horizontal.inertia
     moment_v, moment_h = vertical.dead_weight_moment[:, 0], horizontal.dead_weight_moment[:, 0]
     centre_v, centre_h = vertical.dead_weight_moment[:, 1:], horizontal.dead_weight_moment[:, 1:]
@@ -379,6 +398,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
     tip_force, wind_field = state.tip_force_n, state.wind_field
     node_position = horizontal.node_position
     f, moved, axes, end_axes = np.empty(3), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    v_out, h_out, out_axes = np.empty(out_v.shape[1]), np.empty(out_h.shape[1]), np.empty((3, 3))
+    angles, out_angles = np.full(2, np.nan), np.full(2, np.nan)
     scratch = np.empty(max(z_v.size, z_h.size) // 3)
     dt = options.dt
     torque_v, torque_h = options.luff_torque_driven, options.slew_torque_driven
@@ -424,7 +445,7 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                                       / options.grid_spacing)), 0), last_index)
             speed_level = min(max(int(round(moved[VELOCITY, 2] / options.speed_resolution)),
                                   -speed_top), speed_top)
-            _fill_boom_axes(axes, moved[POSITION, 0], moved[POSITION, 1])
+            _axes_at(axes, angles, moved[POSITION, 0], moved[POSITION, 1])
             normal = _dot3(deck[WIND_VELOCITY], axes[0])
             wind_level = 0 if options.quadratic_drag else min(
                 int(round(abs(normal) / options.wind_resolution)), wind_top)
@@ -528,10 +549,11 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                 loads_h[winch_h + c] = speed_rate * z_h[offset_h + c]
             accelerating = speed_rate != 0.0
             _newmark_step(A_v[slot_vertical], B_v[slot_vertical], z_v, loads_v,
-                          loads_v.size if accelerating else winch_v, options.newmark, scratch)
+                          loads_v.size if accelerating else winch_v, options.newmark, scratch,
+                          decoupled_v[slot_vertical])
             _newmark_step(A_h[slot_horizontal], B_h[slot_horizontal], z_h, loads_h,
                           loads_h.size if accelerating or options.quadratic_drag else winch_h,
-                          options.newmark, scratch)
+                          options.newmark, scratch, decoupled_h[slot_horizontal])
             if torque_v:
                 drives[POSITION, 0] = drives[TARGET, 0] = z_v[0]
                 drives[VELOCITY, 0], drives[ACCELERATION, 0] = z_v[n_v_all], z_v[2 * n_v_all]
@@ -542,7 +564,8 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
             stepped = True
         if stepped:
             _respond(z_v, z_h, drives, deck[GRAVITY], grid_index[0], options, out_v, res_v,
-                     dead_v, out_h, res_h, dead_h, loads_v, loads_h, last)
+                     dead_v, out_h, res_h, dead_h, loads_v, loads_h, last, v_out, h_out,
+                     out_axes, out_angles)
         outputs[i] = last
         resumed = False
     return OK, stamps.size, 0, 0, grid_index[0]

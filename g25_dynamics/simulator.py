@@ -38,7 +38,7 @@ import math
 import numba
 import numpy as np
 
-from g25_dynamics import beam, inputs, kernel, reduction, transitions, turbulence
+from g25_dynamics import inputs, kernel, reduction, transitions, turbulence
 from g25_dynamics.joints import JOINT_NAMES, tracking_state
 from g25_dynamics.newmark import newmark_constants
 
@@ -186,15 +186,10 @@ class Simulator:
             inputs.check_row(kernel.JOINTS, inputs.joint_command_row(initial_joints),
                              self.bounds)
             joints.update({k: float(v) for k, v in initial_joints.items()})
-        j, b, g = params.joints, params.base, params.loads.gravity_m_s2
+        j, g = params.joints, params.loads.gravity_m_s2
         self.vertical, self.horizontal = transitions.plane_systems(params, config)
-        self._inertia = (np.array([b.luff_inertia_kg_m2 + p.rotation_inertia
-                                   for p in self.grid.vertical]),
-                         np.array([b.slew_inertia_kg_m2 + p.rotation_inertia
-                                   for p in self.grid.horizontal]))
-        self._weight_moment = tuple(np.array([np.concatenate([[beam.dead_weight_moment(
-            p.model.mesh, 1.0)], p.modal_loads[:, 0]]) for p in planes])
-            for planes in (self.grid.vertical, self.grid.horizontal))
+        self._inertia, self._weight_moment = transitions.drive_tables(
+            params, config.length_spacing_m, config.vertical_modes, config.horizontal_modes)
         deck = self._initial_deck(wind, deck_sample)
         targets = np.array([joints[n] for n in JOINT_NAMES])
         drives = self._drives(targets, joint_rates or {}, deck)

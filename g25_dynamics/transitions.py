@@ -19,7 +19,7 @@ import pickle
 
 import numpy as np
 
-from g25_dynamics import kernel, reduction
+from g25_dynamics import beam, kernel, reduction
 from g25_dynamics.newmark import Newmark
 
 
@@ -117,6 +117,7 @@ class PlaneSystem:
         self.slot = np.full((len(planes), speed_levels, wind_levels), -1, dtype=np.int64)
         self.A = np.zeros((16, 3 * n, 3 * n))
         self.B = np.zeros((16, 3 * n, k))
+        self.decoupled = np.zeros(16, dtype=np.bool_)
         self.count = 0
 
     def matrices(self, index, speed, aero):
@@ -158,7 +159,9 @@ class PlaneSystem:
         if self.count == self.A.shape[0]:  # grow by doubling: amortized O(1) per slot
             self.A = np.concatenate([self.A, np.zeros_like(self.A)])
             self.B = np.concatenate([self.B, np.zeros_like(self.B)])
+            self.decoupled = np.concatenate([self.decoupled, np.zeros_like(self.decoupled)])
         self.A[self.count], self.B[self.count] = A, B @ load_map
+        self.decoupled[self.count] = decoupled(A)
         speed_mid = (self.slot.shape[1] - 1) // 2
         self.slot[index, speed_level + speed_mid, wind_level] = self.count
         self.count += 1
@@ -223,6 +226,24 @@ def prepare_transitions(params, config):
         if plane.count == 0:
             plane.slot[:], plane.count = slot, A.shape[0]
             plane.A, plane.B = A, B
+            plane.decoupled = np.array([decoupled(a) for a in A], dtype=np.bool_)
+
+
+@functools.lru_cache(maxsize=8)
+def drive_tables(params, spacing, n_vertical, n_horizontal):
+    """Per plane of :func:`length_grid`, per grid point: the drive's inertia (kg m^2, the
+    base's plus the boom's rotation inertia) and the dead-weight moment table of
+    :class:`g25_dynamics.kernel.PlaneTables` (the boom's weight moment per unit gravity,
+    kg m, then its mass centre's displacement per modal coordinate); shared by every
+    Simulator of the grid, as a record's start builds one."""
+    grid = length_grid(params, spacing, n_vertical, n_horizontal)
+    b = params.base
+    inertia = (np.array([b.luff_inertia_kg_m2 + p.rotation_inertia for p in grid.vertical]),
+               np.array([b.slew_inertia_kg_m2 + p.rotation_inertia for p in grid.horizontal]))
+    weight_moment = tuple(np.array([np.concatenate([[beam.dead_weight_moment(
+        p.model.mesh, 1.0)], p.modal_loads[:, 0]]) for p in planes])
+        for planes in (grid.vertical, grid.horizontal))
+    return inertia, weight_moment
 
 
 def plane_tables(system, grid_tables, inertia, weight_moment):
@@ -230,4 +251,15 @@ def plane_tables(system, grid_tables, inertia, weight_moment):
     inertia (kg m^2) and dead-weight moment per unit gravity (kg m) per grid point and the
     transitions filed so far."""
     return kernel.PlaneTables(*grid_tables, inertia, weight_moment, system.slot, system.A,
-                              system.B)
+                              system.B, system.decoupled)
+
+
+def decoupled(A):
+    """Whether the displacement rows of a Newmark transition ``A`` (3n, 3n) couple each
+    coordinate with itself only: their blocks on x, ẋ and ẍ are diagonal (classical modes
+    with no transport, aerodynamic or rigid-rotation coupling), so that a step takes three
+    products per row (:func:`g25_dynamics.kernel._newmark_step`)."""
+    n = A.shape[0] // 3
+    blocks = A[:n].reshape(n, 3, n).transpose(1, 0, 2)  # (x/ẋ/ẍ, row, column)
+    return bool(np.all(blocks[:, ~np.eye(n, dtype=bool)] == 0.0))
+

@@ -7,7 +7,7 @@ eq. 4.7, 4.8, k_r at the hinge) or its lowest modes with Kelvin-Voigt damping C 
 import numpy as np
 import pytest
 
-from g25_dynamics import beam, kernel, reduction
+from g25_dynamics import beam, kernel, reduction, transitions
 from g25_dynamics.newmark import Newmark, integrate_rk45, newmark_constants
 from g25_dynamics.simulator import SimulatorConfig
 from g25_io.params_file import load_params
@@ -67,9 +67,29 @@ def test_the_kernel_step_equals_the_transition_map():
         loads = rng.standard_normal(4) * 100.0
         constants = tuple(newmark_constants(DT, beta, gamma)[[0, 2, 3, 6, 7]])
         stepped = z.copy()
-        kernel._newmark_step(A, B, stepped, loads, 3, constants, np.empty(n))
+        kernel._newmark_step(A, B, stepped, loads, 3, constants, np.empty(n), False)
         mapped = A @ z + B[:, :3] @ loads[:3]
         assert np.allclose(stepped, mapped, rtol=1e-9, atol=1e-9 * np.abs(mapped).max())
+        assert not transitions.decoupled(A)
+
+
+def test_the_kernel_step_of_decoupled_modes_equals_the_transition_map():
+    """Classical modes (M = I, C and K diagonal: a plane at rest at a fixed length): the
+    transition's displacement rows couple each mode with itself only, and the kernel's step
+    that takes just those three entries per row equals z' = A z + B s."""
+    rng = np.random.default_rng(3)
+    n = 6
+    omega = 2 * np.pi * np.linspace(1.0, 25.0, n)
+    A, B = Newmark(np.eye(n), np.diag(ETA * omega**2), np.diag(omega**2), DT).transition()
+    assert transitions.decoupled(A)
+    B = B @ rng.standard_normal((n, 4))
+    z = np.concatenate([rng.standard_normal(n) * s for s in (1e-3, 1e-2, 1e-1)])
+    loads = rng.standard_normal(4) * 100.0
+    stepped = z.copy()
+    kernel._newmark_step(A, B, stepped, loads, 4, tuple(newmark_constants(DT)[[0, 2, 3, 6, 7]]),
+                         np.empty(n), True)
+    mapped = A @ z + B @ loads
+    assert np.allclose(stepped, mapped, rtol=1e-12, atol=1e-12 * np.abs(mapped).max())
 
 
 def test_newmark_matches_rk45_under_base_excitation():
