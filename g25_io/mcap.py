@@ -36,6 +36,7 @@ import zlib
 
 import lz4.frame
 from mcap.writer import CompressionType, Writer
+import numba
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 import yaml
@@ -144,6 +145,28 @@ _DECOMPRESS = {'': bytes, 'zstd': zstd.decompress, 'lz4': lz4.frame.decompress}
 _DAMAGE = (ValueError, KeyError, struct.error, zstd.ZstdError, RuntimeError)
 
 
+@numba.njit(cache=True)
+def _scan_records(buf):
+    """The records laid end to end in ``buf`` (uint8): opcode, body offset and body length
+    of each whole one, and the offset where the walk stopped (``buf.size`` unless the last
+    record is cut off). A compiled loop: a chunk holds thousands of small records."""
+    end = buf.size
+    capacity = end // 9 + 1
+    ops = np.empty(capacity, np.uint8)
+    bodies, lengths = np.empty(capacity, np.int64), np.empty(capacity, np.int64)
+    count, offset = 0, 0
+    while offset + 9 <= end:
+        length = np.uint64(0)
+        for b in range(8):
+            length |= np.uint64(buf[offset + 1 + b]) << np.uint64(8 * b)
+        if length > np.uint64(end - offset - 9):
+            break
+        ops[count], bodies[count], lengths[count] = buf[offset], offset + 9, np.int64(length)
+        count += 1
+        offset += 9 + np.int64(length)
+    return ops[:count], bodies[:count], lengths[:count], offset
+
+
 def _string(buf, offset):
     """A uint32-length-prefixed UTF-8 string at ``offset`` and the offset after it."""
     (length,) = _U32.unpack_from(buf, offset)
@@ -207,13 +230,31 @@ class _Walk:
             raise ValueError('a chunk does not decode to its stated size')
         if crc and zlib.crc32(chunk) != crc:
             raise ValueError('a chunk fails its CRC')
-        count = len(self.data)
+        heads, count = len(self.heads), len(self.data)
         try:
-            if self.records(chunk, 0, size, top=False) != size or self.data_end:
+            if self._chunk_records(chunk) != size or self.data_end:
                 raise ValueError('a chunk holds a cut-off record')
         except _DAMAGE:
-            del self.heads[count:], self.data[count:]
+            del self.heads[heads:], self.data[count:]
             raise
+
+    def _chunk_records(self, chunk):
+        """:meth:`records` of a decompressed chunk, its message records taken in bulk (the
+        heads as one block); a chunk with a record the bulk walk does not take (a nested
+        chunk, a data end, a message shorter than its fixed fields) goes the general way."""
+        ops, bodies, lengths, stop = _scan_records(np.frombuffer(chunk, np.uint8))
+        message = ops == _OP_MESSAGE
+        if np.isin(ops, (_OP_CHUNK, _OP_DATA_END, _OP_FOOTER)).any() or \
+                (lengths[message] < _HEAD.itemsize).any():
+            return self.records(chunk, 0, len(chunk), top=False)
+        for body, length in zip(bodies[~message].tolist(), lengths[~message].tolist()):
+            self.records(chunk, body - 9, body + length, top=False)  # schemas, channels
+        bodies, ends = bodies[message], bodies[message] + lengths[message]
+        self.heads.append(np.frombuffer(chunk, np.uint8)[
+            bodies[:, None] + np.arange(_HEAD.itemsize)].tobytes())
+        self.data.extend([chunk[b:e] for b, e in zip((bodies + _HEAD.itemsize).tolist(),
+                                                     ends.tolist())])
+        return stop
 
 
 def salvage_records(path):

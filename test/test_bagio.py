@@ -1,4 +1,5 @@
 """Bag reading: numpy CDR decode against rosbags, both storages, damaged bags."""
+from pathlib import Path
 import shutil
 
 import numpy as np
@@ -6,7 +7,7 @@ import pytest
 
 from g25_dynamics import inputs, kernel
 from g25_dynamics.joints import JOINT_NAMES
-from g25_io import bags, contract, seatrial
+from g25_io import bags, contract, mcap, seatrial
 from g25_io.cdr import IMU_DOUBLES, VECTOR3_DOUBLES, decode_joint_states, decode_stamped
 from g25_io.mcap import TYPESTORE
 from g25_monitor.nodes import simulator_node
@@ -251,6 +252,21 @@ def test_truncated_mcap_keeps_intact_chunks(trial_bags, tmp_path):
     with pytest.raises(Exception):
         with Reader(tmp_path / str(cuts[0])) as reader:
             list(reader.messages())
+
+
+def test_the_bulk_chunk_walk_equals_the_record_by_record_walk(monkeypatch):
+    """The compiled scan of a chunk's records (messages in bulk, schemas and channels
+    one by one) finds what the general walk finds, record by record, on the bundled bag."""
+    path = Path(__file__).parents[1] / 'bags/compensated_transfer/compensated_transfer.mcap'
+    bulk = mcap.salvage_records(path)
+    monkeypatch.setattr(mcap._Walk, '_chunk_records',
+                        lambda walk, chunk: walk.records(chunk, 0, len(chunk), top=False))
+    general = mcap.salvage_records(path)
+    assert len(bulk.messages) == len(general.messages) == 55200
+    assert bulk.messages.head.tobytes() == general.messages.head.tobytes()
+    assert bulk.messages.data == general.messages.data
+    assert (bulk.schemas, bulk.channels, bulk.damage) == \
+        (general.schemas, general.channels, general.damage)
 
 
 def test_mcap_cut_inside_the_first_chunk_is_unusable(trial_bags, tmp_path):
