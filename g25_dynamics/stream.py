@@ -335,11 +335,17 @@ class GangwayStream:
             return PushResult(codes, columns, np.array([late]), run_ns,
                               np.empty((0, kernel.OUTPUTS)), np.zeros(0, bool))
         go = ~keep
-        kind_all, stamp_all, order = _release_order(held_kinds[go], held_ns[go], seq[go],
-                                                    release[go], run_ns, np.zeros(k, np.int64))
-        outputs = self._run(kind_all[order], stamp_all[order],
-                            np.concatenate([held_rows[go], wait_rows[:k]])[order],
-                            np.zeros(k, bool))
+        if go.any():
+            kind_all, stamp_all, order = _release_order(
+                held_kinds[go], held_ns[go], seq[go], release[go], run_ns, np.zeros(k, np.int64))
+            outputs = self._run(kind_all[order], stamp_all[order],
+                                np.concatenate([held_rows[go], wait_rows[:k]])[order],
+                                np.zeros(k, bool))
+        else:  # deck samples alone: what _run does with them, without its general bookkeeping
+            t = (run_ns - self.origin_ns) * 1e-9
+            outputs = self.simulator.run_rows(
+                np.maximum.accumulate(np.maximum(t, self.simulator.time_s)),
+                np.full(k, kernel.DECK), wait_rows[:k])
         self.applied_ns = int(run_ns[-1])
         return PushResult(codes, columns, np.array([late]), run_ns, outputs, np.zeros(k, bool))
 
