@@ -43,6 +43,10 @@ from g25_dynamics.joints import JOINT_NAMES, tracking_state
 from g25_dynamics.newmark import newmark_constants
 
 
+_KERNEL_ENTRIES = {}
+"""The compiled loop's entry point per (parameters, configuration): see Simulator._kernel."""
+
+
 @dataclass(frozen=True)
 class SimulatorConfig:
     """Numerical and modelling options of :class:`Simulator`.
@@ -396,10 +400,15 @@ class Simulator:
     def _kernel(self, args):
         """The compiled stepping loop for these argument types. Numba's dispatcher types a
         tuple argument in Python, about 6 us a call (a fifth of a message's cost on the node
-        path), so the entry point of the signature is found once and called directly."""
+        path), so the entry point of the signature is found once per parameters and
+        configuration (their arrays have the same types) and called directly: typing the
+        arguments was most of a record start's 1 to 2 ms."""
         if self._entry is None:
-            signature = tuple(numba.typeof(a) for a in args)
-            self._entry = kernel.advance_samples.compile(signature)
+            key = (self.params, self.config)
+            if key not in _KERNEL_ENTRIES:
+                _KERNEL_ENTRIES[key] = kernel.advance_samples.compile(
+                    tuple(numba.typeof(a) for a in args))
+            self._entry = _KERNEL_ENTRIES[key]
         return self._entry
 
     def restarted(self, joint_rates=None, deck_sample=None):
