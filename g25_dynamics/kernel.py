@@ -437,6 +437,9 @@ def advance_samples(stamps, kinds, rows, options, state, vertical, horizontal, l
                     reference = servo_reference(drives[TARGET, j], drives[COMMAND_RATE, j],
                                                 drives[COMMAND_TIME, j],
                                                 drives[COMMAND_INTERVAL, j], steps[0] * dt)
+                    if drives[POSITION, j] == reference and drives[VELOCITY, j] == 0.0:
+                        moved[ACCELERATION, j] = 0.0  # at rest on it: drive_step's own result
+                        continue
                     moved[POSITION, j], moved[VELOCITY, j], moved[ACCELERATION, j] = \
                         drive_step(drives[POSITION, j], drives[VELOCITY, j], reference,
                                    drives[RATE, j], drives[MAX_ACCELERATION, j],
