@@ -16,7 +16,9 @@ then in the same run times
 Each is printed as a multiple of real time (bag duration / wall time), as a share of the
 whole, and against a reference run on the same bag in the same process: decoding against
 rosbags' ``deserialize_cdr`` of every message (``bench/bag_decode.py``), the simulation
-against the bound of a modal simulator of this size (``bench/reference.py``). Usage: ``python bench/replay.py [--duration S] [--repeat N] [--profile]``
+against the bound of a modal simulator of this size (``bench/reference.py``), the counting
+against fatpack's batch rainflow count of each hot spot's whole series with Miner's sum on the
+same curve (a peer library; it leaves the residue out and gives no running damage). Usage: ``python bench/replay.py [--duration S] [--repeat N] [--profile]``
 """
 import argparse
 import cProfile
@@ -25,12 +27,13 @@ import tempfile
 import time
 from pathlib import Path
 
+import fatpack
 import numpy as np
 
 from g25_dynamics import transitions
 from g25_dynamics.simulator import Response, SimulatorConfig
 from g25_dynamics.stream import GangwayStream
-from g25_fatigue.miner import MinerAccumulator
+from g25_fatigue.miner import MinerAccumulator, hot_spot_stresses
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import bags, replay, seatrial
 from g25_io.params_file import load_params
@@ -72,6 +75,17 @@ class Transitions:
 
     def __exit__(self, *exc):
         transitions.PlaneSystem.add_transition = self.original
+
+
+def fatpack_damage(curve, series):
+    """The counting's reference: fatpack's rainflow cycles of each hot spot's whole stress
+    series (Pa) and Miner's sum on ``curve``; the governing damage."""
+    damage = []
+    for stress in hot_spot_stresses(series['base_stress_x_pa'], series['base_stress_z_pa']):
+        cycles, _ = fatpack.find_rainflow_cycles(fatpack.find_reversals(stress)[0])
+        ranges = np.abs(cycles[:, 1] - cycles[:, 0])
+        damage.append(curve.damage(ranges, np.ones_like(ranges)))
+    return max(damage)
 
 
 def simulate(params, config, initial, parts):
@@ -132,6 +146,7 @@ def main():
         acc, t_count = best(count, args.repeat)
         assert acc.governing_damage == record.accumulator.governing_damage
 
+        reference_damage, t_fatpack = best(lambda: fatpack_damage(curve, series), args.repeat)
         _, t_rosbags = best(lambda: rosbags_decode(bag), 1)
         bound = modal_filter_bank_rate(duration)
         n = sum(result['messages'].values())
@@ -151,9 +166,12 @@ def main():
                  ('  rest (refusal warnings, outputs, summary)',
                   max(whole - t_read - t_sim - t_count, 0.0))]
         reference = {rows[1][0]: duration / t_rosbags, rows[0][0]: bound,
-                     '  simulation (input rows + stream rule + kernel)': bound}
+                     '  simulation (input rows + stream rule + kernel)': bound,
+                     '  counting (MinerAccumulator, 1 s chunks)': duration / t_fatpack}
         print(f'references: rosbags decode {duration / t_rosbags:.0f}x real time; '
-              f'20 modal filters (the bound) {bound:.0f}x\n')
+              f'20 modal filters (the bound) {bound:.0f}x; fatpack batch count of the 4 hot '
+              f'spots {duration / t_fatpack:.0f}x (D = {reference_damage:.6g} without the '
+              f'residue)\n')
         print(f'{"part":46s} {"wall s":>8s} {"x real time":>12s} {"share":>7s} {"x ref":>7s}')
         for name, t in rows:
             rate = duration / t if t else float('inf')

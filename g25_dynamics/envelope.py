@@ -4,7 +4,9 @@ stream rule refuses only what is no physical reading) and counted, so that the n
 ``g25 replay`` can warn with counts while the run goes on.
 """
 from collections import namedtuple
+import math
 
+import numba
 import numpy as np
 
 from g25_dynamics import kernel
@@ -29,19 +31,38 @@ OUTPUT_CHECKS = ('base stress above yield', 'tip deflection')
 def inputs_outside(deck_rows, gravity_m_s2, limits=DEFAULT_LIMITS):
     """(n, 2) bools: deck samples (rows as ``kernel.ROW``) outside the envelope, per check of
     :data:`INPUT_CHECKS`."""
-    deck_rows = np.atleast_2d(deck_rows)
-    force = np.linalg.norm(deck_rows[:, 0:3], axis=1)
-    given = deck_rows[:, kernel.DECK_GIVEN].astype(int) & kernel.OMEGA_GIVEN > 0
-    omega = np.where(given, np.linalg.norm(deck_rows[:, 3:6], axis=1), 0.0)
-    return np.column_stack([np.abs(force - gravity_m_s2) > limits.specific_force_deviation_m_s2,
-                            omega > limits.angular_velocity_rad_s])
+    deck_rows = np.ascontiguousarray(np.atleast_2d(deck_rows), dtype=float)
+    flags = np.zeros((deck_rows.shape[0], 2), dtype=bool)
+    _inputs_outside(deck_rows, float(gravity_m_s2), float(limits.specific_force_deviation_m_s2),
+                    float(limits.angular_velocity_rad_s), flags)
+    return flags
+
+
+@numba.njit(cache=True)
+def _inputs_outside(rows, gravity, deviation, angular_velocity, flags):
+    """:func:`inputs_outside` into ``flags`` (a loop: the node checks one row per message)."""
+    for i in range(rows.shape[0]):
+        force = math.sqrt(rows[i, 0]**2 + rows[i, 1]**2 + rows[i, 2]**2)
+        flags[i, 0] = abs(force - gravity) > deviation
+        if int(rows[i, kernel.DECK_GIVEN]) & kernel.OMEGA_GIVEN:
+            flags[i, 1] = math.sqrt(rows[i, 3]**2 + rows[i, 4]**2 + rows[i, 5]**2) \
+                > angular_velocity
 
 
 def outputs_outside(outputs, length_m, limits=DEFAULT_LIMITS):
     """(n, 2) bools: outputs (n, 9) outside the envelope, per check of :data:`OUTPUT_CHECKS`;
     ``length_m`` the gangway length (m)."""
-    outputs = np.atleast_2d(outputs)
-    stress = np.abs(outputs[:, 3]) + np.abs(outputs[:, 6])
-    tip = np.hypot(outputs[:, 0], outputs[:, 1])
-    return np.column_stack([stress > limits.yield_stress_pa,
-                            tip > limits.tip_deflection_fraction * np.asarray(length_m)])
+    outputs = np.ascontiguousarray(np.atleast_2d(outputs), dtype=float)
+    flags = np.zeros((outputs.shape[0], 2), dtype=bool)
+    _outputs_outside(outputs, np.ascontiguousarray(np.broadcast_to(
+        np.asarray(length_m, dtype=float), outputs.shape[:1])), float(limits.yield_stress_pa),
+        float(limits.tip_deflection_fraction), flags)
+    return flags
+
+
+@numba.njit(cache=True)
+def _outputs_outside(outputs, length_m, yield_stress, tip_fraction, flags):
+    """:func:`outputs_outside` into ``flags`` (a loop: the node checks one row per output)."""
+    for i in range(outputs.shape[0]):
+        flags[i, 0] = abs(outputs[i, 3]) + abs(outputs[i, 6]) > yield_stress
+        flags[i, 1] = math.hypot(outputs[i, 0], outputs[i, 1]) > tip_fraction * length_m[i]

@@ -263,19 +263,30 @@ def deck_rows(linear_accelerations, angular_velocities=None, orientations=None,
               angular_velocity_given=True):
     """Deck rows (n, ROW) of n samples, as :func:`deck_row` of each; where
     ``angular_velocity_given`` (bool or (n,) bools) is false the angular velocity is absent."""
-    forces = np.asarray(linear_accelerations, dtype=float).reshape(-1, 3)
+    def columns(values, width):
+        return np.zeros((0, width)) if values is None else \
+            np.ascontiguousarray(values, dtype=float).reshape(-1, width)
+    forces = columns(linear_accelerations, 3)
     rows = np.zeros((forces.shape[0], kernel.ROW))
-    rows[:, 0:3] = forces
-    if angular_velocities is not None:
-        given = np.broadcast_to(np.asarray(angular_velocity_given, dtype=bool), forces.shape[:1])
-        rows[given, 3:6] = np.asarray(angular_velocities, dtype=float).reshape(-1, 3)[given]
-        rows[given, kernel.DECK_GIVEN] = kernel.OMEGA_GIVEN
-    if orientations is not None:
-        quats = np.asarray(orientations, dtype=float).reshape(-1, 4)
-        given = np.any(quats != 0.0, axis=1)
-        rows[given, 6:10] = quats[given]
-        rows[given, kernel.DECK_GIVEN] += kernel.ORIENTATION_GIVEN
+    _fill_deck_rows(rows, forces, columns(angular_velocities, 3), np.ascontiguousarray(
+        np.broadcast_to(np.asarray(angular_velocity_given, dtype=bool), forces.shape[:1])),
+        columns(orientations, 4))
     return rows
+
+
+@numba.njit(cache=True)
+def _fill_deck_rows(rows, forces, omegas, omega_given, quaternions):
+    """The columns of :func:`deck_rows` into zeroed ``rows``; ``omegas`` and ``quaternions``
+    have no rows where none were passed. A loop: the node makes one row per message, where
+    a dozen array operations cost more than the row."""
+    for i in range(rows.shape[0]):
+        rows[i, 0:3] = forces[i]
+        if omegas.shape[0] and omega_given[i]:
+            rows[i, 3:6] = omegas[i]
+            rows[i, kernel.DECK_GIVEN] = kernel.OMEGA_GIVEN
+        if quaternions.shape[0] and (quaternions[i] != 0.0).any():  # NaN counts as given
+            rows[i, 6:10] = quaternions[i]
+            rows[i, kernel.DECK_GIVEN] += kernel.ORIENTATION_GIVEN
 
 
 def wind_row(velocity):
