@@ -2,6 +2,7 @@
 import re
 import signal
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -37,6 +38,27 @@ def qos_overridable():
     set from parameters (``qos_overrides./TOPIC.subscription.reliability: best_effort``), so a
     best-effort publisher of a reliable contract topic can be matched."""
     return QoSOverridingOptions.with_default_policies()
+
+
+class LogThrottle:
+    """Throttled logging that costs nothing while it holds back: rclpy's
+    ``throttle_duration_sec`` looks up the caller's source line (``inspect``, about 0.7 ms)
+    on every call, also one it suppresses, so a flood of refused messages cost most of a
+    core. ``log(key, ...)`` logs at most once per ``period_s`` (steady time) per key and says
+    how many it held back since the last."""
+
+    def __init__(self, logger):
+        self.logger, self._last, self._held = logger, {}, {}
+
+    def log(self, key, level, message, period_s):
+        """``level``: the name of the logger's method ('warning', 'error')."""
+        now = time.monotonic()
+        if key in self._last and now - self._last[key] < period_s:
+            self._held[key] = self._held.get(key, 0) + 1
+            return
+        held, self._last[key], self._held[key] = self._held.get(key, 0), now, 0
+        getattr(self.logger, level)(
+            message + (f' ({held} more since the last such message)' if held else ''))
 
 
 def diagnostics(node, level, message, values):

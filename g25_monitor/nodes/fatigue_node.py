@@ -57,8 +57,8 @@ from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import Checkpointer, StateFileError, StateLock, StateLocked, load_state
 from g25_io import contract
-from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
-                                     run, stamp_ns)
+from g25_monitor.nodes.common import (InputStats, LogThrottle, declare_parameters, diagnostics,
+                                     qos_profile, run, stamp_ns)
 from g25_monitor.nodes.recorder import Recorder
 from g25_monitor.nodes.sample_gaps import SampleGaps
 
@@ -229,6 +229,7 @@ class FatigueNode(Node):
         self.lock = self._lock()
         self.fatigue = self._restore() if self.lock is not None else None
         self.stats = InputStats()
+        self.throttle = LogThrottle(self.get_logger())
         self.errors, self._reported_errors, self.last_error = 0, 0, None
         self.last_ns = inputs.last_stamps()
         if self.fatigue is not None and self.fatigue.accumulator.last_time_s is not None:
@@ -345,8 +346,7 @@ class FatigueNode(Node):
         except Exception as exc:  # noqa: BLE001 (no exception ends the node)
             self.errors += 1
             self.last_error = f'{type(exc).__name__}: {exc}'
-            self.get_logger().error(f'base-stress sample: {self.last_error}',
-                                    throttle_duration_sec=1.0)
+            self.throttle.log('error', 'error', f'base-stress sample: {self.last_error}', 1.0)
 
     def _base_stress(self, msg):
         stats = self.stats
@@ -369,8 +369,8 @@ class FatigueNode(Node):
                                  self.last_ns[inputs.STRESS])
             stats.rejected[exc.reason] += 1
             stats.window_rejected += 1
-            self.get_logger().warning(f'refused a base-stress sample ({exc.reason}): {exc}',
-                                      throttle_duration_sec=self.p['reject_log_period_s'])
+            self.throttle.log('refused', 'warning', f'refused a base-stress sample '
+                              f'({exc.reason}): {exc}', self.p['reject_log_period_s'])
             return
         stats.last_stamp = msg.header.stamp
         # Lost on the way (a full queue: the node fell behind): their cycles are not counted.

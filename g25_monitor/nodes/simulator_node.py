@@ -25,8 +25,8 @@ from g25_dynamics.stream import GangwayStream
 from g25_dynamics.transitions import prepare_transitions
 from g25_io import contract
 from g25_io.params_file import load_params
-from g25_monitor.nodes.common import (InputStats, declare_parameters, diagnostics, qos_profile,
-                                     qos_overridable, run, stamp_ns)
+from g25_monitor.nodes.common import (InputStats, LogThrottle, declare_parameters, diagnostics,
+                                     qos_profile, qos_overridable, run, stamp_ns)
 from g25_monitor.nodes.sample_gaps import SampleGaps
 
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
@@ -222,6 +222,7 @@ class SimulatorNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS.name,
                                               qos_profile(contract.DIAGNOSTICS.qos))
         self.stats = {t.name: InputStats() for t in contract.INPUTS}
+        self.throttle = LogThrottle(self.get_logger())
         self.callback_times = []
         self.callback_histogram = np.zeros(CALLBACK_BINS_MS.size - 1, dtype=np.int64)
         """Deck callback times since start, counted in the bins of CALLBACK_BINS_MS."""
@@ -271,8 +272,8 @@ class SimulatorNode(Node):
         except inputs.Refusal as exc:
             stats.rejected[exc.reason] += 1
             stats.window_rejected += 1
-            self.get_logger().warning(f'refused a message on {topic} ({exc.reason}): {exc}',
-                                      throttle_duration_sec=self.p['reject_log_period_s'])
+            self.throttle.log(topic, 'warning', f'refused a message on {topic} '
+                              f'({exc.reason}): {exc}', self.p['reject_log_period_s'])
             return
         stats.last_stamp = msg.header.stamp
         self.late[topic] += int(result.late[0])
@@ -338,7 +339,7 @@ class SimulatorNode(Node):
         self.errors += 1
         self.window_errors += 1
         self.last_error = f'{what}: {type(exc).__name__}: {exc}'
-        self.get_logger().error(self.last_error, throttle_duration_sec=1.0)
+        self.throttle.log('error', 'error', self.last_error, 1.0)
 
     def on_joints(self, msg):
         try:
