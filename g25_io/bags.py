@@ -78,6 +78,16 @@ class WindSeries:
 
 
 @dataclass
+class StrainSeries:
+    """``g25/measured/base_strain`` messages as recorded, in log-time order: header stamp and
+    log time (ns, int64), (n,3) strain in ``g25_base`` (dimensionless; x lateral, z vertical)."""
+
+    stamp_ns: np.ndarray
+    log_time_ns: np.ndarray
+    strain: np.ndarray
+
+
+@dataclass
 class BagData:
     """What `read_bag` / `read_bags` found.
 
@@ -85,7 +95,9 @@ class BagData:
     ----------
     paths : the bags read, in the order their series were concatenated.
     imu, joints, wind : the series, or None when the bag has no usable sample of the topic.
-    messages : messages read per input topic (relative name).
+    base_strain : the measured `StrainSeries`, or None (optional: no warning when absent).
+    messages : messages read per input topic (relative name), and per measured topic the
+        bag has.
     warnings : one line per problem, naming the file, topic, field and message index.
     """
 
@@ -93,6 +105,7 @@ class BagData:
     imu: ImuSeries = None
     joints: JointSeries = None
     wind: WindSeries = None
+    base_strain: StrainSeries = None
     messages: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
 
@@ -246,16 +259,16 @@ def _first(mask):
     return int(np.flatnonzero(mask)[0])
 
 
-def _decoded(where, raws, doubles, warnings):
+def _decoded(where, raws, doubles, warnings, frame=contract.DECK_FRAME):
     """Decode fixed-layout messages; warn of (and leave out) those of a wrong layout."""
     stamp, values, frames, keep = decode_stamped(raws, doubles)
     if not keep.all():
         warnings.append(f'{where}: {np.sum(~keep)} messages of a wrong layout dropped '
                         f'(first at message {_first(~keep)})')
-    other = sorted(frames - {contract.DECK_FRAME})
+    other = sorted(frames - {frame})
     if other:
-        warnings.append(f'{where}: field header.frame_id: {other} instead of {contract.DECK_FRAME!r}; '
-                        'samples used as if in deck')
+        warnings.append(f'{where}: field header.frame_id: {other} instead of {frame!r}; '
+                        f'samples used as if in {frame}')
     return stamp, values, keep
 
 
@@ -273,6 +286,11 @@ def _wind(where, raws, log_time, warnings):
     return WindSeries(stamp[keep], log_time[keep], values[keep])
 
 
+def _strain(where, raws, log_time, warnings):
+    stamp, values, keep = _decoded(where, raws, VECTOR3_DOUBLES, warnings, contract.BASE_FRAME)
+    return StrainSeries(stamp[keep], log_time[keep], values[keep])
+
+
 def _joints(where, raws, log_time, warnings):
     stamp, values, given, refusal = decode_joint_states(raws)
     return JointSeries(stamp, log_time, values[0], values[1], values[2],
@@ -286,6 +304,10 @@ _INPUTS = {topic.name: (topic.type, attr, decode) for topic, attr, decode in (
     (contract.DECK_IMU, 'imu', _imu), (contract.JOINT_COMMANDS, 'joints', _joints),
     (contract.WIND, 'wind', _wind))}
 """Input topic (relative name): its message type, the `BagData` attribute and its decoder."""
+
+_MEASURED = {contract.MEASURED_BASE_STRAIN.name: (contract.MEASURED_BASE_STRAIN.type,
+                                                  'base_strain', _strain)}
+"""Measured topics, as `_INPUTS`; optional: a bag without them is not warned of."""
 
 
 def _relative(topic):
@@ -307,7 +329,7 @@ def read_bag(path):
     """
     raw = _load_raw(path)
     data = BagData(paths=[str(path)], warnings=list(raw.warnings))
-    for topic, (msgtype, attr, decode) in _INPUTS.items():
+    for topic, (msgtype, attr, decode) in (_INPUTS | _MEASURED).items():
         recorded = [t for t in raw.msgtypes if _relative(t) == topic]
         raws, times = [], [np.zeros(0, dtype=np.int64)]
         for t in recorded:
@@ -317,6 +339,8 @@ def read_bag(path):
                 continue
             raws.extend(raw.data[t])
             times.append(raw.times[t])
+        if topic in _MEASURED and not raws:
+            continue
         data.messages[topic] = len(raws)
         if not raws:
             data.warnings.append(f'{path}: no {msgtype} messages on topic {topic}')

@@ -41,9 +41,15 @@ REMAINING_LIFE = Topic('g25/remaining_life', 'std_msgs/msg/Float64', LATCHED)
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
                     QosSpec(reliable=True, transient_local=False, depth=10))
 
+MEASURED_BASE_STRAIN = Topic('g25/measured/base_strain', 'geometry_msgs/msg/Vector3Stamped',
+                             SENSOR_DATA)
+
 INPUTS = (DECK_IMU, JOINT_COMMANDS, WIND)
+MEASURED = (MEASURED_BASE_STRAIN,)
+"""The measured response, optional: read from bags for identification (``g25 calibrate``)
+and recorded in the MCAP log."""
 OUTPUTS = (TIP_DEFLECTION, BASE_STRESS, DAMAGE, REMAINING_LIFE, DIAGNOSTICS)
-ALL = INPUTS + OUTPUTS
+ALL = INPUTS + MEASURED + OUTPUTS
 
 BASE_FRAME = 'g25_base'
 DECK_FRAME = 'deck'

@@ -107,12 +107,13 @@ def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index):
     return lines
 
 
-def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, progress=True,
-           max_gap_s=5.0):
-    """Replay bags in time order as one stream; returns a :class:`ReplayRecord`.
+def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0):
+    """Bags in time order through the stream rule and the Simulator, as one stream.
 
+    Returns (the merged `bags.BagData` with its warnings, the parts of each bag, the stamps
+    (ns) of the outputs, the outputs (n, 9), the deck rows they came from, the records run).
     Raises ValueError naming the bags when no deck sample is usable. Inputs the stream rule
-    refuses are left out, each counted in ``record.bag.warnings``, as the node refuses them.
+    refuses are left out, each counted in the warnings, as the node refuses them.
     """
     data, parts = bags.read_bags(paths)
     stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
@@ -145,19 +146,27 @@ def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, prog
     if not stamps.size:
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
-    outputs = np.concatenate(outputs)
     if stream.unposed:
         data.warnings.append(f'topic deck/imu: {stream.unposed} samples stamped before the '
                              'first joint command not applied (no pose known), their time '
                              'not covered')
     # Accepted deck stamps increase, and the applied ones are among them.
     applied = np.searchsorted(np.concatenate(deck_ns), stamps)
-    data.warnings += envelope_warnings(stamps, np.concatenate(deck_rows)[applied], outputs,
-                                       params)
+    return (data, parts, stamps, np.concatenate(outputs), np.concatenate(deck_rows)[applied],
+            stream.records)
+
+
+def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, progress=True,
+           max_gap_s=5.0):
+    """Replay bags in time order as one stream (:func:`simulate`), then count the base stress
+    as the fatigue node does; returns a :class:`ReplayRecord`."""
+    data, _, stamps, outputs, deck_rows, records = simulate(paths, params, config,
+                                                            initial_joints, progress, max_gap_s)
+    data.warnings += envelope_warnings(stamps, deck_rows, outputs, params)
     series = Response.of(stamp_seconds(stamps), outputs)
     acc = MinerAccumulator(curve, hysteresis_pa, max_gap_s)
     damage_t, damage, life = count_damage(acc, stamps, series)
-    return ReplayRecord(stamps, series, damage_t, damage, life, acc, data, stream.records)
+    return ReplayRecord(stamps, series, damage_t, damage, life, acc, data, records)
 
 
 def envelope_warnings(stamp_ns, deck_rows, outputs, params):

@@ -6,12 +6,16 @@ state of the thesis's measured non-compensated heave, 4.3.1), ``high-wind`` (com
 at Hs 1.5 m with a 20 m/s mean wind, the G25's functional limit, thesis 4.3.2). Options
 override the preset. The bag holds ``/deck/imu`` (200 Hz), ``/gangway/joint_commands``
 (20 Hz, one transfer procedure) and ``/wind`` (10 Hz); the same arguments give the same bag.
+With ``--truth FILE`` it also holds ``/g25/measured/base_strain``: what strain gauges at the
+boom foot of the gangway of that parameter file would have recorded (``g25_io.measured``).
 """
 import dataclasses
 import math
 from pathlib import Path
 
-from g25_io import seatrial
+from g25_dynamics.simulator import SimulatorConfig
+from g25_io import measured, seatrial
+from g25_io.params_file import load_params
 
 PRESETS = {
     'compensated': seatrial.TrialSpec(sea=seatrial.SeaState(1.5, 7.0, heading_deg=135.0)),
@@ -35,6 +39,9 @@ def add_parser(subparsers):
     p.add_argument('--duration', type=float, metavar='S', help='record length (s)')
     p.add_argument('--seed', type=int, help='seed of the random streams')
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    p.add_argument('--truth', metavar='FILE',
+                   help='parameter file of the gangway whose measured base strain the bag '
+                        'also holds (the model under test keeps its own)')
     p.set_defaults(func=run)
     return p
 
@@ -61,8 +68,12 @@ def run(args):
     out = Path(args.out)
     if out.exists():
         raise ValueError(f'{out}: already exists')
-    trial = seatrial.write_trial(out, spec, args.storage)
-    return {
+    if args.truth is None:
+        trial = seatrial.write_trial(out, spec, args.storage)
+    else:
+        trial = measured.write_truth_trial(out, spec, load_params(args.truth), SimulatorConfig(),
+                                           args.storage)
+    result = {
         'bag': str(out), 'storage': args.storage, 'preset': args.preset,
         'duration_s': spec.duration_s, 'seed': spec.seed,
         'hs_m': spec.sea.hs_m, 'tp_s': spec.sea.tp_s, 'heading_deg': spec.sea.heading_deg,
@@ -72,3 +83,7 @@ def run(args):
                      'wind': int(trial['wind_t'].size)},
         'procedure': [[s.name, round(s.t0, 3), round(s.t1, 3)] for s in trial['steps']],
     }
+    if args.truth is not None:
+        result['messages']['g25/measured/base_strain'] = int(trial['base_strain'][0].size)
+        result['truth'] = args.truth
+    return result
