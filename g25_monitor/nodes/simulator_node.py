@@ -159,15 +159,17 @@ def wind_row(msg):
 
 
 def warm_up(params, config):
-    """Run each compiled path of the stream rule once on a stream of its own: a joint
-    command, wind and deck samples (the first call of a numba function compiles it or
-    loads it from its cache)."""
+    """Run each compiled path of the stream rule once on a stream of its own (a joint
+    command, wind and deck samples) and the envelope checks: the first call of a numba
+    function compiles it or loads it from its cache."""
     stream = GangwayStream(params, config, {})
     stream.push([kernel.JOINTS, kernel.WIND], [0, 0],
                 [inputs.joint_command_row({'luff': 0.0}), inputs.wind_row([0.0, 0.0, 0.0])])
+    row = inputs.deck_row([0.0, 0.0, 9.81], [0.0] * 3)
     for stamp in (0, 5_000_000):
-        stream.push([kernel.DECK], [stamp], [inputs.deck_row([0.0, 0.0, 9.81], [0.0] * 3)],
-                    clock_ns=stamp)
+        stream.push([kernel.DECK], [stamp], [row], clock_ns=stamp)
+    envelope.inputs_outside(row, 9.81)
+    envelope.outputs_outside(np.zeros(kernel.OUTPUTS), 20.0)
 
 
 class SimulatorNode(Node):
