@@ -20,8 +20,9 @@ import dataclasses
 
 import numpy as np
 import scipy.optimize
+import scipy.signal
 
-from g25_dynamics import beam
+from g25_dynamics import beam, identification
 
 ETA = 'damping.kelvin_voigt_eta_s'
 """The damping parameter's dotted key: fitted to the damping ratios, not the frequencies."""
@@ -69,11 +70,79 @@ def _model_table(params, identified, count):
             for m in identified}
 
 
-def match_modes(params, identified, count=12):
+def match_modes(params, identified, count=12, tolerance=0.15):
     """The index of the model mode nearest in frequency to each identified mode, among the
-    lowest ``count`` of its plane at its length (with the parameters before the fit)."""
+    lowest ``count`` of its plane at its length (with the parameters before the fit); None
+    where none is within ``tolerance`` (relative) of it, or where another identified mode of
+    the same bin is nearer to that model mode."""
     table = _model_table(params, identified, count)
-    return [int(np.argmin(np.abs(table[m.length_m, m.plane] - m.f_hz))) for m in identified]
+    index, nearest = [], {}
+    for i, m in enumerate(identified):
+        model = table[m.length_m, m.plane]
+        k = int(np.argmin(np.abs(model - m.f_hz)))
+        off = abs(model[k] - m.f_hz) / model[k]
+        index.append(k if off <= tolerance else None)
+        key = (m.length_m, m.plane, k)
+        if off <= tolerance and (key not in nearest or off < nearest[key][1]):
+            nearest[key] = (i, off)
+    keep = {i for i, _ in nearest.values()}
+    return [k if i in keep else None for i, k in enumerate(index)]
+
+
+def steady_runs(stamps_ns, lengths_m, tolerance_m=0.05, min_s=120.0):
+    """The longest run of samples per gangway length at which it stood still: (length (m,
+    the run's median, to 0.01 m), sample indices) per run of at least ``min_s`` (s) within
+    ``tolerance_m`` of its first length; and one line per shorter run, naming its length
+    and duration (too short for identification)."""
+    lengths_m = np.asarray(lengths_m, dtype=float)
+    t = (np.asarray(stamps_ns) - stamps_ns[0]) * 1e-9
+    runs, start = [], 0
+    for i in range(1, lengths_m.size + 1):
+        if i == lengths_m.size or abs(lengths_m[i] - lengths_m[start]) > tolerance_m \
+                or t[i] - t[i - 1] > 1.0:
+            runs.append(np.arange(start, i))
+            start = i
+    best = {}
+    for run in runs:
+        length = round(float(np.median(lengths_m[run])), 2)
+        if length not in best or run.size > best[length].size:
+            best[length] = run
+    usable, short = [], []
+    for length, run in sorted(best.items()):
+        duration = t[run[-1]] - t[run[0]]
+        if duration >= min_s:
+            usable.append((length, run))
+        elif duration >= 1.0:
+            short.append(f'{length:.2f} m: {duration:.0f} s at that length, too short '
+                         f'(at least {min_s:.0f} s)')
+    return usable, short
+
+
+def identify_bins(stamps_ns, strain, lengths_m, min_s=120.0, highpass_hz=0.3, block_s=1.5,
+                  max_order=40):
+    """Modes of measured base strain (n, 2: x lateral, z vertical) per length the gangway
+    stood at for ``min_s`` (:func:`steady_runs`): each channel scaled to unit variance and
+    high-passed at ``highpass_hz`` (the quasi-static response to waves and gravity), then
+    :func:`identification.identify_modes` with ``block_s`` of block rows. A mode's plane is
+    that of its larger shape component. Returns (list of :data:`Identified`, one line per
+    length that gave nothing, and why)."""
+    stamps_ns = np.asarray(stamps_ns)
+    dt = float(np.median(np.diff(stamps_ns))) * 1e-9
+    runs, notes = steady_runs(stamps_ns, lengths_m, min_s=min_s)
+    b, a = scipy.signal.butter(4, highpass_hz, 'highpass', fs=1 / dt)
+    found = []
+    for length, run in runs:
+        y = np.asarray(strain, dtype=float)[run]
+        y = (y - y.mean(axis=0)) / np.where(y.std(axis=0) > 0, y.std(axis=0), 1.0)
+        modes = identification.identify_modes(
+            scipy.signal.filtfilt(b, a, y, axis=0), dt, int(round(block_s / dt)), max_order,
+            f_range=(1.5 * highpass_hz, 0.4 / dt))
+        if not modes:
+            notes.append(f'{length:.2f} m: no stable mode in {run.size * dt:.0f} s (too quiet)')
+        found += [Identified(length, 'vertical' if abs(m.shape[1]) >= abs(m.shape[0])
+                             else 'horizontal', m.f_hz, m.zeta, m.f_std_hz, m.zeta_std)
+                  for m in modes]
+    return found, notes
 
 
 def _linear_std(jacobian, residual, free):
@@ -85,10 +154,12 @@ def _linear_std(jacobian, residual, free):
 
 def fit_parameters(params, identified, names, count=12):
     """Fit the parameters ``names`` (dotted keys) to ``identified`` (a list of
-    :data:`Identified`); returns a :data:`Fit`. Modes without a standard error are left out
-    of the frequency fit (and of the damping fit where their zeta_std is missing)."""
+    :data:`Identified`); returns a :data:`Fit`. Modes without a standard error, or that match
+    no model mode (:func:`match_modes`: None in ``Fit.mode_index``), are left out of the
+    frequency fit (and of the damping fit where their zeta_std is missing)."""
     index = match_modes(params, identified, count)
-    used = [i for i, m in enumerate(identified) if np.isfinite(m.f_std_hz) and m.f_std_hz > 0]
+    used = [i for i, m in enumerate(identified) if index[i] is not None
+            and np.isfinite(m.f_std_hz) and m.f_std_hz > 0]
     f_id = np.array([identified[i].f_hz for i in used])
     f_std = np.array([identified[i].f_std_hz for i in used])
 
@@ -114,8 +185,8 @@ def fit_parameters(params, identified, names, count=12):
         for n, v0, x, s in zip(stiffness, start, result.x, scale_std):
             values[n], std[n] = float(v0 * np.exp(x)), float(v0 * np.exp(x) * s)
     if ETA in names:
-        damped = [i for i, m in enumerate(identified)
-                  if np.isfinite(m.zeta_std) and m.zeta_std > 0]
+        damped = [i for i, m in enumerate(identified) if index[i] is not None
+                  and np.isfinite(m.zeta_std) and m.zeta_std > 0]
         table = _model_table(fitted, [identified[i] for i in damped], count)
         half_omega = np.array([np.pi * table[identified[i].length_m, identified[i].plane]
                                [index[i]] for i in damped])

@@ -1,4 +1,4 @@
-"""``g25``: the command line for offline work (modes, rainflow, simulate, replay, bags).
+"""``g25``: the command line for offline work (modes, rainflow, simulate, replay, bags, calibration).
 
 Each sub-command lives in ``g25_monitor/commands/<name>.py`` and exposes
 ``add_parser(subparsers)``, which registers its arguments and sets ``func(args) -> dict``.
@@ -14,9 +14,9 @@ import sys
 from threadpoolctl import threadpool_limits
 
 from g25_io.params_file import default_params_path
-from g25_monitor.commands import make_bag, modes, rainflow, replay, simulate
+from g25_monitor.commands import calibrate, make_bag, modes, rainflow, replay, simulate
 
-COMMANDS = (modes, rainflow, simulate, replay, make_bag)
+COMMANDS = (modes, rainflow, simulate, replay, make_bag, calibrate)
 
 
 def build_parser():

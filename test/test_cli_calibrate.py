@@ -1,0 +1,81 @@
+"""``g25 calibrate`` on a generated 20-minute bag whose measured base strain comes from a
+truth gangway (``g25 make-bag --truth``: k_r x0.8, eta x1.5; uncompensated Hs 2.5 m and a
+15 m/s wind excite the modes), while the model keeps the defaults: the fit recovers the
+truth's base spring within 2 % and its Kelvin-Voigt coefficient within 15 %, the calibrated
+model's frequencies match the identified ones, the fitted parameter file is complete and
+says where its values came from; a bag without measured response, or without a length held
+long enough, is a one-line error naming what is missing."""
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from g25_dynamics import calibration
+from g25_io.params_file import default_params_path, load_params
+from g25_monitor import cli
+
+KR = 'base.rotational_stiffness_n_m_rad'
+
+
+@pytest.fixture(scope='module')
+def trial(tmp_path_factory):
+    """(folder, truth parameters, a bag with measured response, one without)."""
+    root = tmp_path_factory.mktemp('calibrate')
+    data = yaml.safe_load(default_params_path().read_text())
+    data['base']['rotational_stiffness_n_m_rad'] *= 0.8
+    data['damping']['kelvin_voigt_eta_s'] *= 1.5
+    (root / 'truth.yaml').write_text(yaml.safe_dump(data))
+    common = ['--preset', 'uncompensated', '--wind-speed', '15', '--seed', '1']
+    assert cli.main(['make-bag', str(root / 'measured'), '--duration', '1200', *common,
+                     '--truth', str(root / 'truth.yaml')]) == 0
+    assert cli.main(['make-bag', str(root / 'inputs'), '--duration', '300', *common]) == 0
+    return root, load_params(root / 'truth.yaml'), root / 'measured', root / 'inputs'
+
+
+def calibrate(capsys, *args):
+    capsys.readouterr()
+    status = cli.main(['calibrate', *map(str, args), '--json'])
+    out, err = capsys.readouterr()
+    return status, (json.loads(out) if status == 0 else None), err
+
+
+def test_the_fit_recovers_the_truth(trial, capsys, tmp_path):
+    root, truth, measured, _ = trial
+    status, result, _ = calibrate(capsys, measured, '--out', tmp_path / 'fitted.yaml',
+                                  '--plot', tmp_path / 'plots')
+    assert status == 0
+    fitted = result['parameters']
+    assert abs(fitted[KR]['after'] / calibration.value(truth, KR) - 1) < 0.02
+    assert abs(fitted[calibration.ETA]['after'] / calibration.value(truth, calibration.ETA)
+               - 1) < 0.15
+    assert result['frequency_rms_error_after'] < result['frequency_rms_error_before'] / 5
+    # Both planes identified at the length held longest (24 m), each matched to a model mode.
+    planes = {m['plane'] for m in result['identified'] if m['model_mode'] is not None}
+    assert planes == {'vertical', 'horizontal'}
+    # The calibrated model's frequencies match the identified ones within their uncertainty.
+    after = load_params(tmp_path / 'fitted.yaml')
+    for mode in result['identified']:
+        if mode['model_mode'] is None:
+            continue
+        model = calibration.model_frequencies_hz(after, mode['length_m'], mode['plane'],
+                                                 mode['model_mode'] + 1)[-1]
+        assert abs(model - mode['f_hz']) <= 3 * mode['f_std_hz'] + 1e-3 * mode['f_hz']
+    header = (tmp_path / 'fitted.yaml').read_text().splitlines()[:5]
+    assert str(measured) in header[0] and any(KR in line for line in header)
+    assert calibration.value(after, KR) == fitted[KR]['after']
+    assert (tmp_path / 'plots' / 'calibration.png').stat().st_size > 10_000
+
+
+def test_a_bag_without_measured_response_is_a_one_line_error(trial, capsys):
+    _, _, _, inputs = trial
+    status, _, err = calibrate(capsys, inputs)
+    assert status == 2 and err.count('\n') == 1
+    assert 'no g25/measured/base_strain messages' in err
+
+
+def test_lengths_not_held_long_enough_are_named(trial, capsys):
+    _, _, measured, _ = trial
+    status, _, err = calibrate(capsys, measured, '--min-seconds', '5000')
+    assert status == 2 and err.count('\n') == 1
+    assert 'no mode identified' in err and '24.00 m' in err and 'too short' in err
