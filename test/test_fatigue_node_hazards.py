@@ -66,19 +66,21 @@ def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path, 
     def counters():
         return harness.values('/fatigue_node')
 
-    def readers():
+    def readers(own=False):
         return {bytes(i.endpoint_gid) for i in harness.node.get_subscriptions_info_by_topic(
-            '/' + contract.BASE_STRESS.name) if i.node_name != harness.node.get_name()}
+            '/' + contract.BASE_STRESS.name) if own or i.node_name != harness.node.get_name()}
 
     def wait_matched(what, stale=frozenset()):
-        # Spinning and its reader matched to our writer (the node says so): a sample sent
-        # before the match would reach no reader (volatile) and never be counted. After a
-        # restart the stopped node's last diagnostics and reader may still be on hand here,
-        # so wait for a status that has received nothing yet and a reader not seen before.
+        # Spinning and matched both ways: the node's reader to our writer (the node says so)
+        # and our writer to every reader on the graph, the harness's own included (writer
+        # and reader match each other separately; a sample sent before the writer has
+        # matched a reader never reaches it: volatile). After a restart the stopped node's
+        # last diagnostics and reader may still be on hand here, so also wait for a status
+        # that has received nothing yet and a reader not seen before.
         wait_until(lambda: counters().get(matched, '0') != '0'
                    and counters().get(f'{contract.BASE_STRESS.name} received') == '0'
                    and readers() - stale and not readers() & stale
-                   and publisher.get_subscription_count() > 0, 60.0, what)
+                   and publisher.get_subscription_count() == len(readers(own=True)), 60.0, what)
     try:
         wait_matched('the fatigue node')
 
