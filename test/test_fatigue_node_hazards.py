@@ -59,6 +59,10 @@ def test_no_single_base_stress_sample_harms_the_fatigue_node(ros_env, tmp_path, 
     start = time.time_ns()
     t = np.arange(600) * 5_000_000 + start
     sigma = 40e6 * np.sin(2 * np.pi * np.arange(600) / 40.0) * (1 + np.arange(600) / 300)
+    # UDP only for the node: over Fast-DDS's shared memory a new reader now and then matches
+    # and gets no data (eProsima/Fast-DDS#5053; CI saw the node log nothing at all, not even
+    # the refused sample, in 3 of 4 runs); this test is about the node, not that transport.
+    ros_env = {**ros_env, 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
     node = start_monitor(ros_env, parameters, module='g25_monitor.nodes.fatigue_node',
                          log_path=tmp_path / 'node.log')
     matched = f'{contract.BASE_STRESS.name} publishers matched'
