@@ -16,6 +16,7 @@ missing topic, a wrong message type or a message of a wrong layout each add a li
 only when nothing usable is left.
 """
 from dataclasses import dataclass, field
+from functools import partial
 import math
 from pathlib import Path
 
@@ -33,7 +34,7 @@ from g25_io.mcap import TYPESTORE, BagLog, salvage_records
 
 @dataclass
 class ImuSeries:
-    """``deck/imu`` messages as recorded, in log-time (arrival) order: header stamp (ns,
+    """``deck/imu`` (or ``g25/measured/tip_imu``) messages as recorded, in log-time (arrival) order: header stamp (ns,
     int64), log time (ns, int64), (n,3) linear acceleration (m/s^2, gravity included), (n,3)
     angular velocity (rad/s), (n,4) orientation x, y, z, w, and whether the angular velocity
     is given. A field marked absent (its covariance starts with -1) is zeros. Nothing is
@@ -95,7 +96,8 @@ class BagData:
     ----------
     paths : the bags read, in the order their series were concatenated.
     imu, joints, wind : the series, or None when the bag has no usable sample of the topic.
-    base_strain : the measured `StrainSeries`, or None (optional: no warning when absent).
+    base_strain, tip_imu : the measured `StrainSeries` and `ImuSeries`, or None (optional:
+        no warning when absent).
     messages : messages read per input topic (relative name), and per measured topic the
         bag has.
     warnings : one line per problem, naming the file, topic, field and message index.
@@ -106,6 +108,7 @@ class BagData:
     joints: JointSeries = None
     wind: WindSeries = None
     base_strain: StrainSeries = None
+    tip_imu: ImuSeries = None
     messages: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
 
@@ -272,8 +275,8 @@ def _decoded(where, raws, doubles, warnings, frame=contract.DECK_FRAME):
     return stamp, values, keep
 
 
-def _imu(where, raws, log_time, warnings):
-    stamp, values, keep = _decoded(where, raws, IMU_DOUBLES, warnings)
+def _imu(where, raws, log_time, warnings, frame=contract.DECK_FRAME):
+    stamp, values, keep = _decoded(where, raws, IMU_DOUBLES, warnings, frame)
     values = values[keep]
     orientation = values[:, 0:4].copy()
     orientation[values[:, 4] == -1] = 0.0  # a covariance starting with -1: absent
@@ -305,8 +308,9 @@ _INPUTS = {topic.name: (topic.type, attr, decode) for topic, attr, decode in (
     (contract.WIND, 'wind', _wind))}
 """Input topic (relative name): its message type, the `BagData` attribute and its decoder."""
 
-_MEASURED = {contract.MEASURED_BASE_STRAIN.name: (contract.MEASURED_BASE_STRAIN.type,
-                                                  'base_strain', _strain)}
+_MEASURED = {topic.name: (topic.type, attr, decode) for topic, attr, decode in (
+    (contract.MEASURED_BASE_STRAIN, 'base_strain', _strain),
+    (contract.MEASURED_TIP_IMU, 'tip_imu', partial(_imu, frame=contract.TIP_FRAME)))}
 """Measured topics, as `_INPUTS`; optional: a bag without them is not warned of."""
 
 

@@ -45,7 +45,9 @@ MEASURED_BASE_STRAIN = Topic('g25/measured/base_strain', 'geometry_msgs/msg/Vect
                              SENSOR_DATA)
 
 INPUTS = (DECK_IMU, JOINT_COMMANDS, WIND)
-MEASURED = (MEASURED_BASE_STRAIN,)
+MEASURED_TIP_IMU = Topic('g25/measured/tip_imu', 'sensor_msgs/msg/Imu', SENSOR_DATA)
+
+MEASURED = (MEASURED_BASE_STRAIN, MEASURED_TIP_IMU)
 """The measured response, optional: read from bags for identification (``g25 calibrate``)
 and recorded in the MCAP log."""
 OUTPUTS = (TIP_DEFLECTION, BASE_STRESS, DAMAGE, REMAINING_LIFE, DIAGNOSTICS)
@@ -53,4 +55,6 @@ ALL = INPUTS + MEASURED + OUTPUTS
 
 BASE_FRAME = 'g25_base'
 DECK_FRAME = 'deck'
+TIP_FRAME = 'g25_tip'
+"""Frame of ``g25/measured/tip_imu``: the ``g25_base`` axes carried by the undeformed tip."""
 """Frame of ``deck/imu`` and ``wind``: the transfer deck, equal to ``g25_base`` at slew 0."""
