@@ -20,7 +20,7 @@ from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import measured, replay, seatrial
 from g25_io.params_file import load_params
-from g25_monitor.commands.calibrate import DEFAULT_FIT, measured_strain
+from g25_monitor.commands.calibrate import DEFAULT_FIT, measured_response
 
 
 def timed(func):
@@ -42,9 +42,9 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         bag = str(Path(tmp) / 'trial')
         _, made = timed(lambda: measured.write_truth_trial(bag, spec, truth, SimulatorConfig()))
-        (stamps, strain, lengths), t_read = timed(lambda: measured_strain([bag]))
+        (stamps, responses, lengths), t_read = timed(lambda: measured_response([bag]))
         (identified, notes), t_identify = timed(
-            lambda: calibration.identify_bins(stamps, strain, lengths))
+            lambda: calibration.identify_bins(stamps, responses, lengths))
         fit, t_fit = timed(lambda: calibration.fit_parameters(params, identified, DEFAULT_FIT))
         _, t_replay = timed(lambda: replay.replay(
             [bag], params, SimulatorConfig(), parse_sn_curve('B1'),

@@ -6,7 +6,7 @@ plane at the bin's length, and the parameters named are fitted by weighted least
 
 - the stiffness-like parameters (any dotted key but the damping) to the frequencies,
   minimising sum ((f_model - f) / f_std)^2 over every matched mode (``scipy.optimize.
-  least_squares`` in the logarithm of each parameter, so that it stays positive);
+  least_squares`` in factors of the values before, bounded to stay positive);
 - the Kelvin-Voigt coefficient to the damping ratios, which it sets alone: C = eta K gives
   each mode zeta = eta omega / 2 (thesis eq. 4.17), a linear fit of the identified zeta
   against omega / 2 weighted by 1 / zeta_std^2.
@@ -118,30 +118,39 @@ def steady_runs(stamps_ns, lengths_m, tolerance_m=0.05, min_s=120.0):
     return usable, short
 
 
-def identify_bins(stamps_ns, strain, lengths_m, min_s=120.0, highpass_hz=0.3, block_s=1.5,
-                  max_order=40):
-    """Modes of measured base strain (n, 2: x lateral, z vertical) per length the gangway
-    stood at for ``min_s`` (:func:`steady_runs`): each channel scaled to unit variance and
-    high-passed at ``highpass_hz`` (the quasi-static response to waves and gravity), then
-    :func:`identification.identify_modes` with ``block_s`` of block rows. A mode's plane is
-    that of its larger shape component. Returns (list of :data:`Identified`, one line per
-    length that gave nothing, and why)."""
+def identify_bins(stamps_ns, responses, lengths_m, min_s=120.0, highpass_hz=0.2, max_hz=8.0,
+                  block_s=5.0, max_order=40):
+    """Modes of measured response per length the gangway stood at for ``min_s`` (s;
+    :func:`steady_runs`), per plane from the channels that see it.
+
+    ``responses`` maps a plane (``PLANES``) to its channels (n, k) at ``stamps_ns``: e.g.
+    the base strain z for the vertical plane, the base strain x and the tip's torsion rate for
+    the horizontal one. Each channel is scaled to unit variance, decimated (zero phase) to
+    ``5 max_hz``, high-passed at ``highpass_hz`` (the quasi-static response to waves and
+    gravity), then :func:`identification.identify_modes` with ``block_s`` (s) of block rows
+    finds the modes between ``1.5 highpass_hz`` and ``max_hz`` (Hz). Returns (list of
+    :data:`Identified`, one line per length and plane that gave nothing, and why)."""
     stamps_ns = np.asarray(stamps_ns)
     dt = float(np.median(np.diff(stamps_ns))) * 1e-9
+    factor = max(1, int(1 / (dt * 5 * max_hz)))
+    b, a = scipy.signal.butter(4, highpass_hz, 'highpass', fs=1 / (dt * factor))
+    rows = int(round(block_s / (dt * factor)))
     runs, notes = steady_runs(stamps_ns, lengths_m, min_s=min_s)
-    b, a = scipy.signal.butter(4, highpass_hz, 'highpass', fs=1 / dt)
     found = []
     for length, run in runs:
-        y = np.asarray(strain, dtype=float)[run]
-        y = (y - y.mean(axis=0)) / np.where(y.std(axis=0) > 0, y.std(axis=0), 1.0)
-        modes = identification.identify_modes(
-            scipy.signal.filtfilt(b, a, y, axis=0), dt, int(round(block_s / dt)), max_order,
-            f_range=(1.5 * highpass_hz, 0.4 / dt))
-        if not modes:
-            notes.append(f'{length:.2f} m: no stable mode in {run.size * dt:.0f} s (too quiet)')
-        found += [Identified(length, 'vertical' if abs(m.shape[1]) >= abs(m.shape[0])
-                             else 'horizontal', m.f_hz, m.zeta, m.f_std_hz, m.zeta_std)
-                  for m in modes]
+        for plane, channels in responses.items():
+            y = np.asarray(channels, dtype=float).reshape(len(stamps_ns), -1)[run]
+            y = (y - y.mean(axis=0)) / np.where(y.std(axis=0) > 0, y.std(axis=0), 1.0)
+            if factor > 1:
+                y = scipy.signal.decimate(y, factor, axis=0, zero_phase=True)
+            modes = identification.identify_modes(
+                scipy.signal.filtfilt(b, a, y, axis=0), dt * factor, rows,
+                min(max_order, rows * y.shape[1]), f_range=(1.5 * highpass_hz, max_hz))
+            if not modes:
+                notes.append(f'{length:.2f} m, {plane}: no stable mode in '
+                             f'{run.size * dt:.0f} s (too quiet)')
+            found += [Identified(length, plane, m.f_hz, m.zeta, m.f_std_hz, m.zeta_std)
+                      for m in modes]
     return found, notes
 
 
@@ -152,12 +161,25 @@ def _linear_std(jacobian, residual, free):
     return np.sqrt(np.diag(cov) * max(chi2, 1.0))
 
 
-def fit_parameters(params, identified, names, count=12):
+def fit_parameters(params, identified, names, count=12, rounds=3):
     """Fit the parameters ``names`` (dotted keys) to ``identified`` (a list of
     :data:`Identified`); returns a :data:`Fit`. Modes without a standard error, or that match
     no model mode (:func:`match_modes`: None in ``Fit.mode_index``), are left out of the
-    frequency fit (and of the damping fit where their zeta_std is missing)."""
+    frequency fit (and of the damping fit where their zeta_std is missing). The modes are
+    matched again to the fitted model, and the fit repeated from ``params`` with the new
+    matches, until they no longer change (at most ``rounds`` fits): a mode beyond the
+    tolerance of the model before the fit may be within that of the model after it."""
     index = match_modes(params, identified, count)
+    for _ in range(rounds):
+        fit = _fit_matched(params, identified, names, count, index)
+        index = match_modes(fit.params, identified, count)
+        if index == fit.mode_index:
+            break
+    return fit
+
+
+def _fit_matched(params, identified, names, count, index):
+    """:func:`fit_parameters` for the model mode ``index`` of each identified mode."""
     used = [i for i, m in enumerate(identified) if index[i] is not None
             and np.isfinite(m.f_std_hz) and m.f_std_hz > 0]
     f_id = np.array([identified[i].f_hz for i in used])
@@ -175,15 +197,17 @@ def fit_parameters(params, identified, names, count=12):
     if stiffness:
         start = np.array([value(params, n) for n in stiffness])
 
-        def residual(log_scale):
-            trial = with_values(params, dict(zip(stiffness, start * np.exp(log_scale))))
+        def residual(scale):
+            trial = with_values(params, dict(zip(stiffness, start * scale)))
             return (modelled(trial) - f_id) / f_std
-        result = scipy.optimize.least_squares(residual, np.zeros(len(stiffness)),
-                                              x_scale=0.1, diff_step=1e-4)
+        # In factors of the values before (steps relative to 1), kept between 1/100 and 100.
+        result = scipy.optimize.least_squares(residual, np.ones(len(stiffness)),
+                                              bounds=(0.01, 100.0), x_scale=0.1,
+                                              diff_step=1e-4)
         scale_std = _linear_std(result.jac, result.fun, len(used) - len(stiffness))
-        fitted = with_values(params, dict(zip(stiffness, start * np.exp(result.x))))
+        fitted = with_values(params, dict(zip(stiffness, start * result.x)))
         for n, v0, x, s in zip(stiffness, start, result.x, scale_std):
-            values[n], std[n] = float(v0 * np.exp(x)), float(v0 * np.exp(x) * s)
+            values[n], std[n] = float(v0 * x), float(v0 * s)
     if ETA in names:
         damped = [i for i, m in enumerate(identified) if index[i] is not None
                   and np.isfinite(m.zeta_std) and m.zeta_std > 0]

@@ -1,7 +1,8 @@
-"""``g25 calibrate`` on a generated 20-minute bag whose measured base strain comes from a
-truth gangway (``g25 make-bag --truth``: k_r x0.8, eta x1.5; uncompensated Hs 2.5 m and a
-15 m/s wind excite the modes), while the model keeps the defaults: the fit recovers the
-truth's base spring within 2 % and its Kelvin-Voigt coefficient within 15 %, the calibrated
+"""``g25 calibrate`` on a generated 20-minute bag whose measured base strain and tip IMU come
+from a truth gangway (``g25 make-bag --truth``: k_r x0.8, eta x1.5, torsion stiffness GJ
+x1.3 through G; uncompensated Hs 2.5 m and a 15 m/s wind excite the modes), while the model
+keeps the defaults: the fit recovers the truth's base spring and torsion factor within 2 %
+and its Kelvin-Voigt coefficient within 15 %, the calibrated
 model's frequencies match the identified ones, the fitted parameter file is complete and
 says where its values came from; a bag without measured response, or without a length held
 long enough, is a one-line error naming what is missing."""
@@ -16,6 +17,8 @@ from g25_io.params_file import default_params_path, load_params
 from g25_monitor import cli
 
 KR = 'base.rotational_stiffness_n_m_rad'
+G = 'material.shear_modulus_pa'
+FIT = ','.join([KR, calibration.ETA, G])
 
 
 @pytest.fixture(scope='module')
@@ -25,6 +28,7 @@ def trial(tmp_path_factory):
     data = yaml.safe_load(default_params_path().read_text())
     data['base']['rotational_stiffness_n_m_rad'] *= 0.8
     data['damping']['kelvin_voigt_eta_s'] *= 1.5
+    data['material']['shear_modulus_pa'] *= 1.3
     (root / 'truth.yaml').write_text(yaml.safe_dump(data))
     common = ['--preset', 'uncompensated', '--wind-speed', '15', '--seed', '1']
     assert cli.main(['make-bag', str(root / 'measured'), '--duration', '1200', *common,
@@ -42,17 +46,20 @@ def calibrate(capsys, *args):
 
 def test_the_fit_recovers_the_truth(trial, capsys, tmp_path):
     root, truth, measured, _ = trial
-    status, result, _ = calibrate(capsys, measured, '--out', tmp_path / 'fitted.yaml',
-                                  '--plot', tmp_path / 'plots')
+    status, result, _ = calibrate(capsys, measured, '--fit', FIT,
+                                  '--out', tmp_path / 'fitted.yaml', '--plot', tmp_path / 'plots')
     assert status == 0
     fitted = result['parameters']
-    assert abs(fitted[KR]['after'] / calibration.value(truth, KR) - 1) < 0.02
+    assert abs(fitted[KR]['after'] / calibration.value(truth, KR) - 1) < 0.02  # +0.48 %
+    assert abs(fitted[G]['after'] / calibration.value(truth, G) - 1) < 0.02  # -0.16 %
     assert abs(fitted[calibration.ETA]['after'] / calibration.value(truth, calibration.ETA)
-               - 1) < 0.15
+               - 1) < 0.15  # -7.8 %
     assert result['frequency_rms_error_after'] < result['frequency_rms_error_before'] / 5
     # Both planes identified at the length held longest (24 m), each matched to a model mode.
     planes = {m['plane'] for m in result['identified'] if m['model_mode'] is not None}
     assert planes == {'vertical', 'horizontal'}
+    # The torsion-dominated first horizontal mode, seen by the tip IMU's rate about the boom.
+    assert any(m['plane'] == 'horizontal' and m['model_mode'] == 0 for m in result['identified'])
     # The calibrated model's frequencies match the identified ones within their uncertainty.
     after = load_params(tmp_path / 'fitted.yaml')
     for mode in result['identified']:
@@ -71,7 +78,7 @@ def test_a_bag_without_measured_response_is_a_one_line_error(trial, capsys):
     _, _, _, inputs = trial
     status, _, err = calibrate(capsys, inputs)
     assert status == 2 and err.count('\n') == 1
-    assert 'no g25/measured/base_strain messages' in err
+    assert 'no g25/measured/base_strain or g25/measured/tip_imu messages' in err
 
 
 def test_lengths_not_held_long_enough_are_named(trial, capsys):

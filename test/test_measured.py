@@ -1,8 +1,9 @@
 """The measured response of a known gangway (``g25_io.measured``, ``g25 make-bag --truth``):
 the bag's base strain is what strain gauges at the boom foot of the truth gangway read (its
 base stress, from the replay of the same inputs with its parameters, over its E, with the
-gauges' noise and drift), the inputs are those of the same trial without it, and bags
-without a measured response read as before."""
+gauges' noise and drift), its tip IMU reads the truth's tip motion (the twist rate about the
+boom, with the gyroscope's errors), the inputs are those of the same trial without them, and
+bags without a measured response read as before."""
 import json
 
 import numpy as np
@@ -47,7 +48,7 @@ def test_the_strain_is_the_truths_stress_over_e_with_the_gauges_errors(truth_bag
                                               START, progress=False)
     np.testing.assert_array_equal(strain.stamp_ns, stamps)
     E = truth.material.youngs_modulus_pa
-    gauges = measured.StrainGauges()
+    gauges = measured.STRAIN_GAUGES
     duration = (stamps[-1] - stamps[0]) * 1e-9
     bound = 5 * (gauges.noise + gauges.drift_per_sqrt_s * np.sqrt(duration))
     for column, output in ((0, 3), (2, 6)):
@@ -59,6 +60,21 @@ def test_the_strain_is_the_truths_stress_over_e_with_the_gauges_errors(truth_bag
     _, _, _, model, _, _ = replay.simulate([root / 'without'], load_params(), SimulatorConfig(),
                                            START, progress=False)
     assert np.sqrt(np.mean((model[:, 6] - out[:, 6])**2)) / E > 5 * gauges.noise  # 7.8x
+    # The tip IMU: at the same stamps, without orientation; its rate about the boom is the
+    # truth's tip twist rate (the state at the simulator step before each stamp, low-passed
+    # at 10 Hz) plus the deck's slow rotation (smooth) and the gyroscope's white noise.
+    tip = data.tip_imu
+    np.testing.assert_array_equal(tip.stamp_ns, stamps)
+    assert not tip.orientation.any() and tip.angular_velocity_given.all()
+    dt = SimulatorConfig().time_step_s
+    t, first, same = np.unique(np.floor((stamps - stamps[0]) * 1e-9 / dt + 1e-9) * dt,
+                               return_index=True, return_inverse=True)
+    twist = measured.low_passed(t, out[first, 2:3], measured.ELASTIC_BANDWIDTH_HZ)[:, 0]
+    twist_rate = np.gradient(twist, t)[same]
+    error = tip.angular_velocity[:, 1] - twist_rate
+    gyro = measured.TIP_GYROSCOPE
+    assert abs(np.std(np.diff(error)) / np.sqrt(2) / gyro.noise - 1) < 0.05
+    assert np.std(twist_rate) > 5 * gyro.noise  # 6.6x in this calm compensated trial
 
 
 def test_the_inputs_are_those_of_the_same_trial_without_it(truth_bags):
@@ -66,7 +82,7 @@ def test_the_inputs_are_those_of_the_same_trial_without_it(truth_bags):
     with_truth = {t: raw for t, _, _, raw in bags.iter_raw([root / 'with'])}
     assert outputs['with']['procedure'] == outputs['without']['procedure']
     inputs = [(t, raw) for t, _, _, raw in bags.iter_raw([root / 'with'])
-              if t != '/' + contract.MEASURED_BASE_STRAIN.name]
+              if t not in {'/' + m.name for m in contract.MEASURED}]
     assert inputs == [(t, raw) for t, _, _, raw in bags.iter_raw([root / 'without'])]
     assert with_truth
 
@@ -74,8 +90,8 @@ def test_the_inputs_are_those_of_the_same_trial_without_it(truth_bags):
 def test_a_bag_without_measured_response_reads_as_before(truth_bags):
     root, _, _ = truth_bags
     data = bags.read_bag(root / 'without')
-    assert data.base_strain is None and not data.warnings
-    assert contract.MEASURED_BASE_STRAIN.name not in data.messages
+    assert data.base_strain is None and data.tip_imu is None and not data.warnings
+    assert not {m.name for m in contract.MEASURED} & set(data.messages)
     merged, _ = bags.read_bags([root / 'with'])
     assert set(merged.messages) == {t.name for t in contract.INPUTS}
     json.dumps(merged.messages)

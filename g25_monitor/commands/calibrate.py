@@ -34,25 +34,45 @@ def add_parser(subparsers):
     return p
 
 
-def measured_strain(paths):
-    """(stamps ns, strain (n, 2) x and z, telescope length (m) at each) of the bags."""
+def measured_response(paths):
+    """(stamps ns, {plane: channels (n, k)}, telescope length (m) at each stamp) of the bags'
+    measured response: the base strain z for the vertical plane; the base strain x and the
+    tip IMU's rate about the boom (torsion) for the horizontal one, each where the bag has it,
+    on the stamps of the base strain (or of the tip IMU without it)."""
     _, parts = bags.read_bags(paths)
-    stamps, strain, lengths = [], [], []
+    stamps, channels, lengths = [], {plane: [] for plane in calibration.PLANES}, []
     for part in parts:
-        if part.base_strain is None:
+        strain, tip = part.base_strain, part.tip_imu
+        if strain is None and tip is None:
             continue
         if part.joints is None or not np.isfinite(part.joints.position[:, 2]).any():
             raise ValueError(f'{part.paths[0]}: no telescope commands on '
                              f'{contract.JOINT_COMMANDS.name}: the lengths are unknown')
-        s, j = part.base_strain, part.joints
-        given = np.isfinite(j.position[:, 2])
-        stamps.append(s.stamp_ns)
-        strain.append(s.strain[:, [0, 2]])
-        lengths.append(np.interp(s.stamp_ns, j.stamp_ns[given], j.position[given, 2]))
+        t = (strain if strain is not None else tip).stamp_ns
+        given = np.isfinite(part.joints.position[:, 2])
+        stamps.append(t)
+        lengths.append(np.interp(t, part.joints.stamp_ns[given],
+                                 part.joints.position[given, 2]))
+        vertical = [] if strain is None else [strain.strain[:, 2]]
+        horizontal = [] if strain is None else [strain.strain[:, 0]]
+        if tip is not None:
+            horizontal.append(np.interp(t, tip.stamp_ns, tip.angular_velocity[:, 1]))
+        channels['vertical'].append(vertical)
+        channels['horizontal'].append(horizontal)
     if not stamps:
-        raise ValueError(f'{", ".join(paths)}: no {contract.MEASURED_BASE_STRAIN.name} '
-                         'messages: no measured response to identify')
-    return np.concatenate(stamps), np.vstack(strain), np.concatenate(lengths)
+        raise ValueError(f'{", ".join(map(str, paths))}: no '
+                         f'{" or ".join(t.name for t in contract.MEASURED)} messages: no '
+                         'measured response to identify')
+    responses = {}
+    for plane, per_bag in channels.items():
+        widths = {len(c) for c in per_bag}
+        if widths == {0}:
+            continue
+        if len(widths) > 1:
+            raise ValueError(f'{", ".join(map(str, paths))}: the bags measure the {plane} '
+                             'response with different sensors; calibrate them apart')
+        responses[plane] = np.vstack([np.column_stack(c) for c in per_bag])
+    return np.concatenate(stamps), responses, np.concatenate(lengths)
 
 
 def run(args):
@@ -63,8 +83,8 @@ def run(args):
             calibration.value(params, name)
         except AttributeError:
             raise ValueError(f'--fit: {name!r} is not a key of the parameter file') from None
-    stamps, strain, lengths = measured_strain(args.bags)
-    identified, notes = calibration.identify_bins(stamps, strain, lengths, args.min_seconds)
+    stamps, responses, lengths = measured_response(args.bags)
+    identified, notes = calibration.identify_bins(stamps, responses, lengths, args.min_seconds)
     if not identified:
         raise ValueError(f'{", ".join(args.bags)}: no mode identified: ' + '; '.join(notes))
     fit = calibration.fit_parameters(params, identified, names)

@@ -85,5 +85,6 @@ def run(args):
     }
     if args.truth is not None:
         result['messages']['g25/measured/base_strain'] = int(trial['base_strain'][0].size)
+        result['messages']['g25/measured/tip_imu'] = int(trial['tip_imu'][0].size)
         result['truth'] = args.truth
     return result
