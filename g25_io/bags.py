@@ -7,7 +7,9 @@ time of every sample. MCAP files are read with the tolerant record walk of
 at once from their CDR bytes by :mod:`g25_io.cdr`.
 
 Topics are matched in both forms a recorder may write: relative (``deck/imu``) and
-absolute in the root namespace (``/deck/imu``); the writer here uses the absolute form.
+absolute in the root namespace (``/deck/imu``); the writer here uses the absolute form. A
+remap ``{contract topic: recorded topic}`` (``g25 replay --remap FROM:=TO``, a fleet
+manifest's ``remap``) reads a contract topic from another recorded name, matched the same way.
 
 Damage in a bag is reported, not raised: a truncated MCAP yields its intact records; a
 missing topic, a wrong message type or a message of a wrong layout each add a line to
@@ -101,6 +103,7 @@ class BagData:
     messages : messages read per input topic (relative name), and per measured topic the
         bag has.
     warnings : one line per problem, naming the file, topic, field and message index.
+    remap : {contract topic: recorded topic} the series were read with (`check_remap`).
     """
 
     paths: list
@@ -111,6 +114,13 @@ class BagData:
     tip_imu: ImuSeries = None
     messages: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    remap: dict = field(default_factory=dict)
+
+    def topic(self, name):
+        """A contract topic as warnings name it: ``deck/imu``, or ``/imu/data_raw (read as
+        deck/imu)`` when it was read from another recorded name."""
+        recorded = self.remap.get(name, name)
+        return name if recorded.lstrip('/') == name else f'{recorded} (read as {name})'
 
 
 # ---------------------------------------------------------------- writing
@@ -181,6 +191,10 @@ class _Raw:
             self.times[topic] = np.zeros(0, dtype=np.int64)
         self.times[topic] = np.concatenate([self.times[topic], np.asarray(times, np.int64)])
         self.data[topic].extend(data)
+
+    def count(self, topic):
+        """Messages recorded on ``topic``."""
+        return len(self.data[topic])
 
 
 def _storage_files(path):
@@ -312,14 +326,71 @@ _MEASURED = {topic.name: (topic.type, attr, decode) for topic, attr, decode in (
     (contract.MEASURED_BASE_STRAIN, 'base_strain', _strain),
     (contract.MEASURED_TIP_IMU, 'tip_imu', partial(_imu, frame=contract.TIP_FRAME)))}
 """Measured topics, as `_INPUTS`; optional: a bag without them is not warned of."""
+_TOPICS = _INPUTS | _MEASURED
+"""The topics a bag is read for; these a remap may read from another name."""
 
 
 def _relative(topic):
     return topic.lstrip('/')
 
 
-def read_bag(path):
+def check_remap(remap):
+    """A remap ``{contract topic: recorded topic}`` checked, the contract names relative.
+
+    Parameters
+    ----------
+    remap : dict or None. Keys: input or measured topics of the contract (``deck/imu``,
+        ``gangway/joint_commands``, ``wind``, ``g25/measured/base_strain``,
+        ``g25/measured/tip_imu``; a leading ``/`` is the same topic); values: the topic to
+        read it from, as recorded (with or without the leading ``/``).
+
+    Returns
+    -------
+    dict, empty for None.
+
+    Raises
+    ------
+    ValueError
+        Naming an unknown contract topic, one given twice, or an empty recorded name.
+    """
+    checked = {}
+    for name, recorded in (remap or {}).items():
+        topic = _relative(str(name))
+        if topic not in _TOPICS:
+            raise ValueError(f'{name!r} is not an input or measured topic of the contract '
+                             f'({", ".join(_TOPICS)})')
+        if topic in checked:
+            raise ValueError(f'{topic} remapped twice')
+        if not isinstance(recorded, str) or not _relative(recorded.strip()):
+            raise ValueError(f'{topic}: no topic name to read it from (got {recorded!r})')
+        checked[topic] = recorded.strip()
+    return checked
+
+
+def _read_as(remap):
+    """{recorded name (relative): [contract topics read from it]} under a checked remap."""
+    names = {}
+    for topic in _TOPICS:
+        names.setdefault(_relative(remap.get(topic, topic)), []).append(topic)
+    return names
+
+
+def _other_topics(raw, msgtype, remap):
+    """Topics of ``raw`` with messages of ``msgtype`` that no contract topic reads or names:
+    where a topic that is not found may have been recorded."""
+    taken = set(_read_as(remap)) | {t.name for t in contract.ALL}
+    return sorted(t for t, m in raw.msgtypes.items()
+                  if m == msgtype and raw.count(t) and _relative(t) not in taken)
+
+
+def read_bag(path, remap=None):
     """Read one bag (a rosbag2 folder with MCAP or sqlite3 storage, or a bare .mcap file).
+
+    Parameters
+    ----------
+    path : the bag.
+    remap : {contract topic: recorded topic} to read a contract topic from another name
+        (:func:`check_remap`); the series, counts and warnings keep the contract's names.
 
     Returns
     -------
@@ -329,31 +400,38 @@ def read_bag(path):
     Raises
     ------
     ValueError
-        Naming the file, when it is not a bag or holds no usable sample of any input topic.
+        Naming the file, when it is not a bag or holds no usable sample of any input topic;
+        naming the topic, for a bad remap.
     """
+    remap = check_remap(remap)
     raw = _load_raw(path)
-    data = BagData(paths=[str(path)], warnings=list(raw.warnings))
-    for topic, (msgtype, attr, decode) in (_INPUTS | _MEASURED).items():
-        recorded = [t for t in raw.msgtypes if _relative(t) == topic]
+    data = BagData(paths=[str(path)], warnings=list(raw.warnings), remap=remap)
+    for topic, (msgtype, attr, decode) in _TOPICS.items():
+        name = remap.get(topic, topic)
+        recorded = [t for t in raw.msgtypes if _relative(t) == _relative(name)]
         raws, times = [], [np.zeros(0, dtype=np.int64)]
         for t in recorded:
             if raw.msgtypes[t] != msgtype:
                 data.warnings.append(f'{path}: topic {t}: message type {raw.msgtypes[t]} '
-                                     f'instead of {msgtype}; {len(raw.data[t])} messages ignored')
+                                     f'instead of {msgtype}; {raw.count(t)} messages ignored')
                 continue
             raws.extend(raw.data[t])
             times.append(raw.times[t])
-        if topic in _MEASURED and not raws:
-            continue
+        if topic in _MEASURED and not raws and topic not in remap:
+            continue  # optional, unless asked for by name
         data.messages[topic] = len(raws)
         if not raws:
-            data.warnings.append(f'{path}: no {msgtype} messages on topic {topic}')
+            others = _other_topics(raw, msgtype, remap)
+            hint = (f' (topics of that type: {", ".join(others)}; '
+                    f'--remap {topic}:={others[0]} reads one)') if others else ''
+            data.warnings.append(f'{path}: no {msgtype} messages on topic {data.topic(topic)}'
+                                 + hint)
             continue
         times = np.concatenate(times)
         if not np.all(times[1:] >= times[:-1]):  # recorded out of log-time order
             order = np.argsort(times, kind='stable')
             raws, times = [raws[i] for i in order], times[order]
-        series = decode(f'{path}: topic {topic}', raws, times, data.warnings)
+        series = decode(f'{path}: topic {data.topic(topic)}', raws, times, data.warnings)
         if series.stamp_ns.size:
             setattr(data, attr, series)
     if data.imu is None and data.joints is None and data.wind is None:
@@ -363,8 +441,9 @@ def read_bag(path):
     return data
 
 
-def read_bags(paths):
-    """Read several bags as one stream: `read_bag` each, in arrival order.
+def read_bags(paths, remap=None):
+    """Read several bags as one stream: `read_bag` each, in arrival order, with one remap
+    (:func:`check_remap`; a bad one raises before any bag is read).
 
     Bags are ordered by their first log time (then first stamp): the order a recorder wrote
     them in, which the stream rule then applies as one arrival sequence. A bag with nothing
@@ -380,10 +459,11 @@ def read_bags(paths):
     ValueError
         Of the first bag, when no bag is usable.
     """
+    remap = check_remap(remap)
     parts, skipped = [], []
     for path in paths:
         try:
-            parts.append(read_bag(path))
+            parts.append(read_bag(path, remap))
         except ValueError as exc:
             skipped.append(exc)
     if not parts:
@@ -391,7 +471,7 @@ def read_bags(paths):
     parts.sort(key=_first_arrival)
     merged = BagData(paths=[p for b in parts for p in b.paths],
                      warnings=[f'{exc}; skipped' for exc in skipped]
-                     + [w for b in parts for w in b.warnings])
+                     + [w for b in parts for w in b.warnings], remap=remap)
     for topic in _INPUTS:
         merged.messages[topic] = sum(b.messages.get(topic, 0) for b in parts)
     return merged, parts
@@ -402,3 +482,25 @@ def _first_arrival(bag):
     series = [getattr(bag, a) for _, a, _ in _INPUTS.values() if getattr(bag, a) is not None]
     return (min(int(s.log_time_ns.min()) for s in series),
             min(int(s.stamp_ns.min()) for s in series))
+
+
+def contract_raw(paths, remap=None):
+    """The messages of several bags that reading them uses, on the contract's names.
+
+    Parameters
+    ----------
+    paths : bags, as for :func:`iter_raw`.
+    remap : {contract topic: recorded topic}, as for :func:`read_bags`.
+
+    Yields
+    ------
+    (topic, timestamp_ns, rawdata) : in log-time order, each message recorded on the name an
+    input or measured topic is read from (under ``remap``) with the contract's type, named
+    by that contract topic (relative); a message another topic is remapped to as well comes
+    once per such topic.
+    """
+    read_as = _read_as(check_remap(remap))
+    for topic, msgtype, timestamp, rawdata in iter_raw(paths):
+        for name in read_as.get(_relative(topic), ()):
+            if _TOPICS[name][0] == msgtype:
+                yield name, timestamp, rawdata

@@ -88,8 +88,10 @@ def input_rows(data):
             np.concatenate([p[0].log_time_ns for p in parts])[order])
 
 
-def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index):
-    """Warning lines of the refused rows of one bag: the first few per input and reason."""
+def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index,
+                     names=inputs.INPUT_NAMES):
+    """Warning lines of the refused rows of one bag: the first few per input and reason;
+    ``names`` the topic each input kind is named by (`bags.BagData.topic`)."""
     lines = []
     for kind in np.unique(kinds[codes != 0]):
         for code in np.unique(codes[(codes != 0) & (kinds == kind)]):
@@ -98,24 +100,25 @@ def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index):
             for i in mine[:MAX_REFUSAL_LINES]:
                 why = ('its names or counts' if code in (inputs.UNKNOWN_JOINT, inputs.MALFORMED)
                        else inputs.refusal(kind, rows[i], code, columns[i], stamps_ns[i]))
-                lines.append(f'{where}: topic {inputs.INPUT_NAMES[kind]}: message {index[i]} '
+                lines.append(f'{where}: topic {names[kind]}: message {index[i]} '
                              f'refused ({reason}): {why}')
             if mine.size > MAX_REFUSAL_LINES:
-                lines.append(f'{where}: topic {inputs.INPUT_NAMES[kind]}: '
+                lines.append(f'{where}: topic {names[kind]}: '
                              f'{mine.size - MAX_REFUSAL_LINES} more messages refused '
                              f'({reason})')
     return lines
 
 
-def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0):
+def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0, remap=None):
     """Bags in time order through the stream rule and the Simulator, as one stream.
 
     Returns (the merged `bags.BagData` with its warnings, the parts of each bag, the stamps
     (ns) of the outputs, the outputs (n, 9), the deck rows they came from, the records run).
     Raises ValueError naming the bags when no deck sample is usable. Inputs the stream rule
-    refuses are left out, each counted in the warnings, as the node refuses them.
+    refuses are left out, each counted in the warnings, as the node refuses them. ``remap``:
+    a contract topic read from another recorded name (:func:`g25_io.bags.read_bags`).
     """
-    data, parts = bags.read_bags(paths)
+    data, parts = bags.read_bags(paths, remap)
     stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
     stamps, outputs, deck_ns, deck_rows = [], [], [], []
     total = sum(sum(p.messages.values()) for p in parts)
@@ -136,9 +139,10 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
                 stamps.append(result.stamp_ns)
                 outputs.append(result.outputs)
                 bar.update(hi - lo)
-            data.warnings += refusal_warnings(part.paths[0], kinds, stamp_ns, rows,
-                                              np.concatenate(codes), np.concatenate(columns),
-                                              index)
+            data.warnings += refusal_warnings(
+                part.paths[0], kinds, stamp_ns, rows, np.concatenate(codes),
+                np.concatenate(columns), index,
+                {kind: part.topic(name) for kind, name in inputs.INPUT_NAMES.items()})
         rest = stream.flush()  # what a reorder window still holds at the end
         stamps.append(rest.stamp_ns)
         outputs.append(rest.outputs)
@@ -157,11 +161,11 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
 
 
 def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, progress=True,
-           max_gap_s=5.0):
+           max_gap_s=5.0, remap=None):
     """Replay bags in time order as one stream (:func:`simulate`), then count the base stress
     as the fatigue node does; returns a :class:`ReplayRecord`."""
-    data, _, stamps, outputs, deck_rows, records = simulate(paths, params, config,
-                                                            initial_joints, progress, max_gap_s)
+    data, _, stamps, outputs, deck_rows, records = simulate(
+        paths, params, config, initial_joints, progress, max_gap_s, remap)
     data.warnings += envelope_warnings(stamps, deck_rows, outputs, params)
     series = Response.of(stamp_seconds(stamps), outputs)
     acc = MinerAccumulator(curve, hysteresis_pa, max_gap_s)
@@ -225,8 +229,9 @@ def summary(record, paths, wall_s):
 
 
 def timed_replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0,
-                 progress=True):
+                 progress=True, remap=None):
     """:func:`replay` and its :func:`summary`, the wall time measured around both."""
     start = time.perf_counter()
-    record = replay(paths, params, config, curve, initial_joints, hysteresis_pa, progress)
+    record = replay(paths, params, config, curve, initial_joints, hysteresis_pa, progress,
+                    remap=remap)
     return record, summary(record, paths, time.perf_counter() - start)

@@ -1,4 +1,5 @@
-"""Bag reading: numpy CDR decode against rosbags, both storages, damaged bags."""
+"""Bag reading: numpy CDR decode against rosbags, both storages, remapped topics, damaged
+bags."""
 from pathlib import Path
 import shutil
 
@@ -350,3 +351,67 @@ def test_joint_message_that_does_not_parse_is_malformed():
         [raw, raw[:-4], b'\x00\x01\x00\x00' + b'\xff' * 20])
     assert refusal.tolist() == [0, inputs.MALFORMED, inputs.MALFORMED]
     assert values[0, 0, 0] == 0.1 and not given[:, 1:].any()
+
+
+# ---------------------------------------------------------------- remapping
+
+@pytest.mark.parametrize('storage', STORAGES)
+def test_remap_reads_a_contract_topic_from_another_name(tmp_path, storage):
+    stamps = _stamps(30)
+    # /imu/data_raw is the deck; /deck/imu in this bag is some other IMU (2 g vertical).
+    bags.write_bag(tmp_path / 'b', [_imu_topic(stamps, _still(30), topic='/imu/data_raw'),
+                                    _imu_topic(stamps, [(0, 0, 19.62)] * 30),
+                                    _imu_topic(stamps, _still(30), topic='imu/other')],
+                   storage)
+    plain = bags.read_bag(tmp_path / 'b')
+    assert (plain.imu.linear_acceleration[:, 2] == 19.62).all()
+    for name in ('/imu/data_raw', 'imu/data_raw'):    # matched with or without the '/'
+        data = bags.read_bag(tmp_path / 'b', {'deck/imu': name})
+        assert (data.imu.linear_acceleration[:, 2] == 9.81).all()
+        assert data.messages['deck/imu'] == 30 and data.remap == {'deck/imu': name}
+    # Absent: the topics of the type that no contract topic reads are listed, with the option.
+    data = bags.read_bag(tmp_path / 'b', {'deck/imu': '/imu/data_raw',
+                                          'gangway/joint_commands': '/arm/joints'})
+    assert any('no sensor_msgs/msg/JointState messages on topic /arm/joints (read as '
+               'gangway/joint_commands)' in w for w in data.warnings)
+    with pytest.raises(ValueError) as error:
+        bags.read_bag(tmp_path / 'b', {'deck/imu': '/vessel/imu'})
+    assert ': no sensor_msgs/msg/Imu messages on topic /vessel/imu (read as deck/imu) (topics ' \
+        'of that type: /imu/data_raw, imu/other; --remap deck/imu:=/imu/data_raw reads one);' \
+        in str(error.value)
+    # Measured topics are optional, unless named in the remap.
+    data = bags.read_bag(tmp_path / 'b', {'g25/measured/tip_imu': '/imu/data_raw'})
+    assert data.tip_imu.stamp_ns.size == 30
+    assert any("field header.frame_id: ['deck'] instead of 'g25_tip'" in w
+               and 'topic /imu/data_raw (read as g25/measured/tip_imu)' in w
+               for w in data.warnings)
+
+
+def test_the_topic_list_when_a_wanted_topic_is_absent(tmp_path):
+    bags.write_bag(tmp_path / 'b', [_imu_topic(_stamps(10), _still(10), topic='/imu/data_raw'),
+                                    _joint_topic(_stamps(3, 20.0), JOINT_NAMES,
+                                                 [(0.0, 0.0, 16.0)] * 3)])
+    data = bags.read_bag(tmp_path / 'b')
+    assert f'{tmp_path / "b"}: no sensor_msgs/msg/Imu messages on topic deck/imu (topics of ' \
+        'that type: /imu/data_raw; --remap deck/imu:=/imu/data_raw reads one)' in data.warnings
+    # Contract topics are not offered: the measured tip IMU is no deck IMU.
+    bags.write_bag(tmp_path / 'c', [_imu_topic(_stamps(10), _still(10),
+                                               topic='/g25/measured/tip_imu', frame='g25_tip'),
+                                    _joint_topic(_stamps(3, 20.0), JOINT_NAMES,
+                                                 [(0.0, 0.0, 16.0)] * 3)])
+    data = bags.read_bag(tmp_path / 'c')
+    assert f'{tmp_path / "c"}: no sensor_msgs/msg/Imu messages on topic deck/imu' \
+        in data.warnings
+
+
+def test_a_bad_remap_names_the_topic(tmp_path):
+    bags.write_bag(tmp_path / 'b', [_imu_topic(_stamps(10), _still(10))])
+    for remap, problem in (({'deck/imus': '/x'}, "'deck/imus' is not an input or measured "
+                            'topic of the contract (deck/imu, gangway/joint_commands, wind, '
+                            'g25/measured/base_strain, g25/measured/tip_imu)'),
+                           ({'g25/base_stress': '/x'}, "'g25/base_stress' is not an input"),
+                           ({'deck/imu': '/'}, 'deck/imu: no topic name'),
+                           ({'deck/imu': '/x', '/deck/imu': '/y'}, 'deck/imu remapped twice')):
+        with pytest.raises(ValueError, match=problem.replace('(', r'\(').replace(')', r'\)')):
+            bags.read_bags([tmp_path / 'b'], remap)
+    assert bags.check_remap({'/wind': '/vessel/wind'}) == {'wind': '/vessel/wind'}

@@ -4,7 +4,8 @@ truth gangway (``g25 make-bag --truth``: k_r x0.8, eta x1.5; uncompensated Hs 2.
 truth's base spring within 2 % and its Kelvin-Voigt coefficient within 15 %, the calibrated
 model's frequencies match the identified ones, the fitted parameter file is complete and
 says where its values came from; a bag without measured response, or without a length held
-long enough, is a one-line error naming what is missing."""
+long enough, is a one-line error naming what is missing; ``--remap`` reads the measured strain
+from another topic."""
 import json
 
 import numpy as np
@@ -79,3 +80,36 @@ def test_lengths_not_held_long_enough_are_named(trial, capsys):
     status, _, err = calibrate(capsys, measured, '--min-seconds', '5000')
     assert status == 2 and err.count('\n') == 1
     assert 'no mode identified' in err and '24.00 m' in err and 'too short' in err
+
+
+def test_remap_reads_the_measured_strain_from_another_topic(tmp_path, capsys):
+    """A short trial (no length held long enough: the error lists the lengths, so the strain
+    was read) with its strain recorded as /gauges/strain: the same as on the contract's name."""
+    from g25_io import bags, contract
+
+    assert cli.main(['make-bag', str(tmp_path / 'measured'), '--duration', '150', '--seed', '2',
+                     '--truth', str(default_params_path()), '--json']) == 0
+    topics = {}
+    for topic, msgtype, stamp, raw in bags.iter_raw([tmp_path / 'measured']):
+        name = '/gauges/strain' if topic == '/' + contract.MEASURED_BASE_STRAIN.name else topic
+        topics.setdefault(name, (msgtype, [], []))[1].append(stamp)
+        topics[name][2].append(raw)
+    bags.write_bag(tmp_path / 'gauges', [(t, m, contract.SENSOR_DATA, s, r)
+                                         for t, (m, s, r) in topics.items()])
+    _, _, plain = calibrate(capsys, tmp_path / 'measured')
+    assert 'no mode identified' in plain and 'too short' in plain
+    status, _, err = calibrate(capsys, tmp_path / 'gauges')
+    assert status == 2 and 'no g25/measured/base_strain messages' in err
+    status, _, err = calibrate(capsys, tmp_path / 'gauges', '--remap',
+                               'g25/measured/base_strain:=/gauges/strain')
+    assert status == 2 and err.count('\n') == 1
+    assert err == plain.replace(str(tmp_path / 'measured'), str(tmp_path / 'gauges'))
+
+
+def test_a_bad_remap_is_a_one_line_error(tmp_path, capsys):
+    """Refused before any bag is read."""
+    for argument, problem in (('strain:=/gauges', "'strain' is not an input or measured topic"),
+                              ('g25/measured/base_strain', 'expected FROM:=TO')):
+        status, _, err = calibrate(capsys, tmp_path / 'none', '--remap', argument)
+        assert status == 2 and err.count('\n') == 1
+        assert err.startswith(f"g25 calibrate: error: --remap '{argument}': ") and problem in err

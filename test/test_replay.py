@@ -1,6 +1,6 @@
 """``g25 replay`` on bags the tests generate, in MCAP and sqlite3 storage: the contract's JSON,
-storage independence, several bags as one accumulator, the ``--out`` bag and report, and
-bad bags (a clear line each, partial results where anything is usable)."""
+storage independence, several bags as one accumulator, the ``--out`` bag and report,
+``--remap``, and bad bags (a clear line each, partial results where anything is usable)."""
 import json
 import math
 from pathlib import Path
@@ -380,3 +380,73 @@ def test_an_unusable_bag_among_usable_ones_is_a_warning(trial, tmp_path, capsys)
     assert status == 0
     assert_warned(err, str(tmp_path / 'notes.mcap'), 'not an MCAP file', 'skipped')
     assert result['damage'] == replayed(capsys, root / 'mcap')['damage']
+
+
+# ---------------------------------------------------------------- real archives
+
+FIGURES = ('duration_s', 'messages', 'max_abs_tip_deflection_m', 'max_abs_base_stress_pa',
+           'damage', 'residue_damage', 'remaining_life_years', 'coverage')
+
+
+def renamed(messages, names):
+    """``messages`` with their topics renamed by ``names`` {old: new}."""
+    return [(names.get(t, t), *rest) for t, *rest in messages]
+
+
+def test_remap_reads_the_deck_from_another_topic(trial, tmp_path, capsys):
+    root, expected, messages = trial
+    whole = replayed(capsys, root / 'mcap')
+    bag = write_messages(tmp_path / 'raw', renamed(messages, {IMU_TOPIC: '/imu/data_raw'}))
+    # Without the remap: one line naming the bag, the topic, and the topic it may be on.
+    status, result, err = run(capsys, bag)
+    assert status == 2 and result is None and len(err) == 1
+    assert err[0].startswith(f'g25 replay: error: {bag}: no usable deck/imu samples')
+    assert (f'{bag}: no sensor_msgs/msg/Imu messages on topic deck/imu (topics of that type: '
+            '/imu/data_raw; --remap deck/imu:=/imu/data_raw reads one)') in err[0]
+    # With it: exactly the figures of the same trial on deck/imu.
+    out = tmp_path / 'out'
+    remapped = replayed(capsys, bag, '--remap', 'deck/imu:=/imu/data_raw', '--out', out)
+    assert {k: remapped[k] for k in FIGURES} == {k: whole[k] for k in FIGURES}
+    # The --out bag holds the inputs on the contract's names, and replays without a remap.
+    written, _ = read_back(out / 'bag')
+    assert set(written) == set(INPUTS) | set(OUTPUTS)
+    assert {t: written[t] for t in INPUTS} == expected['messages']
+    again = replayed(capsys, out / 'bag')
+    assert {k: again[k] for k in FIGURES} == {k: whole[k] for k in FIGURES}
+    # Every input remapped, names as a recorder of another namespace wrote them.
+    names = {IMU_TOPIC: '/vessel/imu', JOINT_TOPIC: 'gw2/joint_commands',
+             WIND_TOPIC: '/met/wind'}
+    bag = write_messages(tmp_path / 'all', renamed(messages, names), 'sqlite3')
+    result = replayed(capsys, bag, '--remap', 'deck/imu:=/vessel/imu', '--remap',
+                      'gangway/joint_commands:=/gw2/joint_commands', '--remap', 'wind:=met/wind')
+    assert {k: result[k] for k in FIGURES} == {k: whole[k] for k in FIGURES}
+
+
+def test_remap_names_the_recorded_topic_in_warnings(trial, tmp_path, capsys):
+    _, _, messages = trial
+    bad = damaged(renamed(messages, {IMU_TOPIC: '/imu/data_raw'}), '/imu/data_raw',
+                  nan_accel=(3000,))
+    bag = write_messages(tmp_path / 'bad', bad)
+    status, _, err = run(capsys, bag, '--remap', 'deck/imu:=/imu/data_raw')
+    assert status == 0
+    assert_warned(err, str(bag), 'topic /imu/data_raw (read as deck/imu): message 3000 refused '
+                  '(not_finite)')
+
+
+@pytest.mark.parametrize('argument, problem', [
+    ('deck/imu=/imu/data_raw', "--remap 'deck/imu=/imu/data_raw': expected FROM:=TO"),
+    (':=/imu/data_raw', "--remap ':=/imu/data_raw': expected FROM:=TO"),
+    ('deck/imu:=', "--remap 'deck/imu:=': expected FROM:=TO"),
+    ('imu:=/imu/data_raw', "--remap 'imu:=/imu/data_raw': 'imu' is not an input or measured "
+     'topic of the contract (deck/imu, gangway/joint_commands, wind, '
+     'g25/measured/base_strain, g25/measured/tip_imu)'),
+    ('g25/tip_deflection:=/tip', "'g25/tip_deflection' is not an input or measured topic"),
+])
+def test_a_bad_remap_is_one_error_line(trial, capsys, argument, problem):
+    root, _, _ = trial
+    status, result, err = run(capsys, root / 'mcap', '--remap', argument)
+    assert status == 2 and result is None
+    assert len(err) == 1 and err[0].startswith('g25 replay: error: ') and problem in err[0], err
+    status, result, err = run(capsys, root / 'mcap', '--remap', 'wind:=/a', '--remap',
+                              '/wind:=/b')
+    assert status == 2 and err == ["g25 replay: error: --remap '/wind:=/b': wind remapped twice"]

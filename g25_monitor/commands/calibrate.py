@@ -16,6 +16,7 @@ import yaml
 from g25_dynamics import calibration
 from g25_io import bags, contract
 from g25_io.params_file import load_params
+from g25_monitor.commands.arguments import add_remap, parse_remap
 
 DEFAULT_FIT = ('base.rotational_stiffness_n_m_rad', calibration.ETA)
 
@@ -24,6 +25,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser('calibrate', help='identify modes from measured response, fit '
                               'parameters', description=__doc__.splitlines()[0])
     p.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 folder or .mcap file')
+    add_remap(p)
     p.add_argument('--fit', metavar='NAME[,NAME...]', default=','.join(DEFAULT_FIT),
                    help='dotted parameter-file keys to fit (default: %(default)s)')
     p.add_argument('--min-seconds', type=float, default=120.0, metavar='S',
@@ -34,9 +36,9 @@ def add_parser(subparsers):
     return p
 
 
-def measured_strain(paths):
+def measured_strain(paths, remap=None):
     """(stamps ns, strain (n, 2) x and z, telescope length (m) at each) of the bags."""
-    _, parts = bags.read_bags(paths)
+    _, parts = bags.read_bags(paths, remap)
     stamps, strain, lengths = [], [], []
     for part in parts:
         if part.base_strain is None:
@@ -63,7 +65,7 @@ def run(args):
             calibration.value(params, name)
         except AttributeError:
             raise ValueError(f'--fit: {name!r} is not a key of the parameter file') from None
-    stamps, strain, lengths = measured_strain(args.bags)
+    stamps, strain, lengths = measured_strain(args.bags, parse_remap(args.remap))
     identified, notes = calibration.identify_bins(stamps, strain, lengths, args.min_seconds)
     if not identified:
         raise ValueError(f'{", ".join(args.bags)}: no mode identified: ' + '; '.join(notes))

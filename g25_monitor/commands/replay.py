@@ -1,7 +1,8 @@
 """``g25 replay BAG [BAG ...]``: recorded bags through the Simulator and MinerAccumulator.
 
 BAG is a rosbag2 folder (MCAP or sqlite3 storage) or a bare .mcap file. Several bags
-continue one accumulator, in time order. A tqdm progress bar goes to stderr, and a line per
+continue one accumulator, in time order. ``--remap FROM:=TO`` reads the contract topic FROM
+from the recorded topic TO. A tqdm progress bar goes to stderr, and a line per
 problem found in the bags (a refused message, a truncated file); the exit status is non-zero
 only when nothing is usable. With ``--out DIR``: ``DIR/bag`` (rosbag2, MCAP) with every input
 and output topic, and ``DIR/report.png``.
@@ -20,12 +21,14 @@ from g25_io.cdr import encode_stamped
 from g25_io.mcap import TYPESTORE, BagLog
 from g25_io.params_file import load_params
 from g25_io.replay import timed_replay
+from g25_monitor.commands.arguments import add_remap, parse_remap
 
 
 def add_parser(subparsers):
     p = subparsers.add_parser('replay', help='replay recorded bags offline',
                               description=__doc__.splitlines()[0])
     p.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 folder or .mcap file')
+    add_remap(p)
     p.add_argument('--out', metavar='DIR', help='write DIR/bag (MCAP) and DIR/report.png')
     p.add_argument('--sn-curve', default='B1', metavar='CURVE', help='S-N curve (default B1)')
     p.add_argument('--initial-telescope', type=float, metavar='L',
@@ -53,6 +56,7 @@ def format_text(result):
 
 
 def run(args):
+    remap = parse_remap(args.remap)
     params = load_params(args.params)
     curve = parse_sn_curve(args.sn_curve)
     initial = {'luff': 0.0, 'slew': 0.0,
@@ -60,7 +64,7 @@ def run(args):
                else args.initial_telescope}
     paths = [Path(p) for p in args.bags]
     record, result = timed_replay(paths, params, SimulatorConfig(), curve, initial,
-                                  progress=not args.no_progress)
+                                  progress=not args.no_progress, remap=remap)
     for warning in params.stress_omissions() + record.bag.warnings:
         print(f'g25 replay: warning: {warning}', file=sys.stderr)
     if args.out:
@@ -71,12 +75,11 @@ def run(args):
 def write_outputs(directory, paths, record):
     """The output bag (inputs as recorded, outputs stamped with their inputs) and the report."""
     directory.mkdir(parents=True, exist_ok=True)
-    by_name = {t.name: t for t in contract.ALL}
-    # Inputs as recorded, of the bags used, on the contract's topics with the contract's types
-    # (a message of another type on an input topic is left out, as the replay left it out).
-    messages = [(stamp, topic.lstrip('/'), raw)
-                for topic, msgtype, stamp, raw in bags.iter_raw(record.bag.paths)
-                if topic.lstrip('/') in by_name and by_name[topic.lstrip('/')].type == msgtype]
+    # The inputs and measured response as read, of the bags used, on the contract's names
+    # (a remapped topic under its contract name; a message of another type is left out, as
+    # the replay left it out), so that the bag replays without a remap.
+    messages = [(stamp, topic, raw) for topic, stamp, raw
+                in bags.contract_raw(record.bag.paths, record.bag.remap)]
     out, stamp_ns = record.outputs, record.stamp_ns
     for topic, x, z in ((contract.TIP_DEFLECTION, 'tip_deflection_x_m', 'tip_deflection_z_m'),
                         (contract.BASE_STRESS, 'base_stress_x_pa', 'base_stress_z_pa')):
