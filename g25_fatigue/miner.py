@@ -47,6 +47,30 @@ def hot_spot_stresses(sigma_x_pa, sigma_z_pa):
     return _SIGNS[:, :1] * sigma_x_pa + _SIGNS[:, 1:] * sigma_z_pa
 
 
+def gaps(time_s, max_gap_s, last_time_s=None):
+    """The coverage rule: which intervals between samples are gaps.
+
+    Parameters
+    ----------
+    time_s : ndarray, shape (n,)
+        Sample times (s), non-decreasing.
+    max_gap_s : float
+        A longer interval (s) is a gap.
+    last_time_s : float or None
+        Time of the sample before the first (s); None: no interval before the first.
+
+    Returns
+    -------
+    gap : bool ndarray, shape (n,)
+        Whether the interval ending at each sample is a gap.
+    intervals : ndarray, shape (n,)
+        The intervals ending at each sample (s); 0 for the first without ``last_time_s``.
+    """
+    previous = time_s[:1] if last_time_s is None else np.array([last_time_s])
+    intervals = np.diff(np.concatenate([previous, time_s]))
+    return intervals > max_gap_s, intervals
+
+
 def _as_series(name, values):
     array = np.asarray(values, dtype=np.float64)
     if array.ndim != 1:
@@ -133,9 +157,7 @@ class MinerAccumulator:
             corners = hot_spot_stresses(sigma_x, sigma_z)
         if not np.all(np.isfinite(corners)):
             raise ValueError('sigma_x_pa + sigma_z_pa overflows')
-        previous = t[:1] if self.last_time_s is None else np.array([self.last_time_s])
-        intervals = np.diff(np.concatenate([previous, t]))
-        gap = intervals > self.max_gap_s
+        gap, intervals = gaps(t, self.max_gap_s, self.last_time_s)
         gap[0] |= self._resumed
         for index in np.flatnonzero(gap):
             self.gaps.append([float(t[index] - intervals[index]), float(t[index])])

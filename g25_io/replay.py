@@ -18,15 +18,16 @@ from tqdm import tqdm
 from g25_dynamics import envelope, inputs, kernel
 from g25_dynamics.simulator import Response
 from g25_dynamics.stream import GangwayStream
-from g25_fatigue.miner import MinerAccumulator
-from g25_io import bags
+from g25_fatigue.miner import MinerAccumulator, gaps
+from g25_io import bags, contract
 
 DAMAGE_PERIOD_NS = 1_000_000_000
 """Stamp time between damage and remaining-life records (ns), as the fatigue node publishes."""
 CHUNK_ROWS = 50_000
 """Input rows per push: the progress bar's step."""
 MAX_REFUSAL_LINES = 5
-"""Warning lines per input and reason; the rest is counted in one more line."""
+"""Warning lines per bag, input and reason (and per bag for deck gaps); the rest is counted
+in one more line."""
 
 
 @dataclass
@@ -109,24 +110,61 @@ def refusal_warnings(where, kinds, stamps_ns, rows, codes, columns, index,
     return lines
 
 
+def gap_warnings(stamp_ns, parts, first_deck_ns, max_gap_s):
+    """One warning line per gap between the applied deck samples (the coverage rule,
+    :func:`g25_fatigue.miner.gaps`): the bag, the stamp of the sample before the gap and its
+    length; at most `MAX_REFUSAL_LINES` per bag, then a count.
+
+    Parameters
+    ----------
+    stamp_ns : int (n,) stamps of the applied deck samples (increasing), of every bag.
+    parts : the `bags.BagData` of the bags, in stream order.
+    first_deck_ns : int per part, its first accepted deck stamp, None if it has none.
+    max_gap_s : the gap rule's limit (s).
+    """
+    gap, _ = gaps(stamp_seconds(stamp_ns), max_gap_s)
+    ends = np.flatnonzero(gap)
+    having = [k for k, first in enumerate(first_deck_ns) if first is not None]
+    # A sample belongs to the bag whose first accepted deck stamp is the last at or before it.
+    owner = np.asarray(having)[np.searchsorted([first_deck_ns[k] for k in having],
+                                               stamp_ns, side='right') - 1]
+    lengths_s = np.diff(stamp_ns, prepend=stamp_ns[:1]) * 1e-9
+    lines = []
+    for k in np.unique(owner[ends - 1]).tolist():
+        where, topic = parts[k].paths[0], parts[k].topic(contract.DECK_IMU.name)
+        mine = ends[owner[ends - 1] == k]
+        for i in mine[:MAX_REFUSAL_LINES].tolist():
+            onto = ('' if owner[i] == k
+                    else f' to the first sample of {parts[owner[i]].paths[0]}')
+            lines.append(f'{where}: topic {topic}: gap of {lengths_s[i]:.3f} s after the '
+                         f'sample stamped {stamp_ns[i - 1]} ns{onto} (longer than max_gap_s '
+                         f'{max_gap_s:g} s): not covered, the dynamics restart after it')
+        if mine.size > MAX_REFUSAL_LINES:
+            rest = mine[MAX_REFUSAL_LINES:]
+            lines.append(f'{where}: topic {topic}: {rest.size} more gaps longer than '
+                         f'{max_gap_s:g} s ({lengths_s[rest].sum():.3f} s in all)')
+    return lines
+
+
 def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0, remap=None):
     """Bags in time order through the stream rule and the Simulator, as one stream.
 
     Returns (the merged `bags.BagData` with its warnings, the parts of each bag, the stamps
     (ns) of the outputs, the outputs (n, 9), the deck rows they came from, the records run).
     Raises ValueError naming the bags when no deck sample is usable. Inputs the stream rule
-    refuses are left out, each counted in the warnings, as the node refuses them. ``remap``:
-    a contract topic read from another recorded name (:func:`g25_io.bags.read_bags`).
+    refuses are left out, each counted in the warnings, as the node refuses them, and so is
+    every deck gap longer than ``max_gap_s`` (:func:`gap_warnings`). ``remap``: a contract
+    topic read from another recorded name (:func:`g25_io.bags.read_bags`).
     """
     data, parts = bags.read_bags(paths, remap)
     stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
-    stamps, outputs, deck_ns, deck_rows = [], [], [], []
+    stamps, outputs, deck_ns, deck_rows, first_deck_ns = [], [], [], [], []
     total = sum(sum(p.messages.values()) for p in parts)
     with tqdm(total=total, unit='msg', desc='replay', disable=not progress,
               leave=False) as bar:
         for part in parts:
             kinds, stamp_ns, rows, preset, index, log_ns = input_rows(part)
-            codes, columns = [], []
+            codes, columns, before = [], [], len(deck_ns)
             for lo in range(0, kinds.size, CHUNK_ROWS):
                 hi = min(lo + CHUNK_ROWS, kinds.size)
                 result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi],
@@ -139,6 +177,8 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
                 stamps.append(result.stamp_ns)
                 outputs.append(result.outputs)
                 bar.update(hi - lo)
+            accepted = np.concatenate([np.zeros(0, np.int64)] + deck_ns[before:])
+            first_deck_ns.append(int(accepted[0]) if accepted.size else None)
             data.warnings += refusal_warnings(
                 part.paths[0], kinds, stamp_ns, rows, np.concatenate(codes),
                 np.concatenate(columns), index,
@@ -150,6 +190,7 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
     if not stamps.size:
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
+    data.warnings += gap_warnings(stamps, parts, first_deck_ns, max_gap_s)
     if stream.unposed:
         data.warnings.append(f'topic deck/imu: {stream.unposed} samples stamped before the '
                              'first joint command not applied (no pose known), their time '

@@ -1,6 +1,7 @@
 """``g25 replay`` on bags the tests generate, in MCAP and sqlite3 storage: the contract's JSON,
 storage independence, several bags as one accumulator, the ``--out`` bag and report,
-``--remap``, and bad bags (a clear line each, partial results where anything is usable)."""
+``--remap``, deck gaps, and bad bags (a clear line each, partial results where anything is
+usable)."""
 import json
 import math
 from pathlib import Path
@@ -16,8 +17,10 @@ from rosbags.highlevel import AnyReader
 from g25_fatigue.miner import hot_spot_stresses
 from g25_fatigue.rainflow import StreamingRainflow
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_io import bags, contract, seatrial
+from g25_dynamics.simulator import SimulatorConfig
+from g25_io import bags, contract, replay, seatrial
 from g25_io.mcap import TYPESTORE
+from g25_io.params_file import load_params
 from g25_monitor.cli import main
 
 STORAGES = ('mcap', 'sqlite3')
@@ -450,3 +453,52 @@ def test_a_bad_remap_is_one_error_line(trial, capsys, argument, problem):
     status, result, err = run(capsys, root / 'mcap', '--remap', 'wind:=/a', '--remap',
                               '/wind:=/b')
     assert status == 2 and err == ["g25 replay: error: --remap '/wind:=/b': wind remapped twice"]
+
+
+def test_every_deck_gap_longer_than_max_gap_is_a_warning(trial, tmp_path, capsys):
+    _, _, messages = trial
+    deck = [m[2] for m in messages if m[0] == IMU_TOPIC]
+    before, after = deck[3000], deck[3000 + 1300]  # 6.5 s without deck samples
+    holed = [m for m in messages if m[0] != IMU_TOPIC or not before < m[2] < after]
+    bag = write_messages(tmp_path / 'holed', holed)
+    status, result, err = run(capsys, bag)
+    assert status == 0
+    gap = [line for line in err if 'gap of' in line]
+    assert gap == [f'g25 replay: warning: {bag}: topic deck/imu: gap of '
+                   f'{(after - before) * 1e-9:.3f} s after the sample stamped {before} ns '
+                   '(longer than max_gap_s 5 s): not covered, the dynamics restart after it']
+    # (the accumulator's float seconds of the stamps resolve about 0.2 us)
+    assert result['coverage']['gap_s'] == pytest.approx((after - before) * 1e-9, abs=1e-6)
+    # At a seam between bags (a recorder stopped for a while), naming both.
+    seam = deck[3000] + 1
+    first = write_messages(tmp_path / 'first', [m for m in holed if m[2] < seam])
+    second = write_messages(tmp_path / 'second', [m for m in holed if m[2] >= seam], 'sqlite3')
+    status, split, err = run(capsys, second, first)
+    assert status == 0 and split['coverage'] == result['coverage']
+    assert_warned(err, f'{first}: topic deck/imu: gap of {(after - before) * 1e-9:.3f} s after '
+                  f'the sample stamped {before} ns to the first sample of {second}')
+    # No gap, no line: the deck at its 200 Hz, the joints at 20 Hz do not count.
+    assert not any('gap of' in line for line in run(capsys, write_messages(
+        tmp_path / 'whole', messages))[2])
+
+
+def test_gap_lines_are_capped_per_bag_with_a_count(trial, tmp_path):
+    """Seven gaps of 0.3 s against a 0.2 s limit: five lines and one for the other two."""
+    _, _, messages = trial
+    deck = [m[2] for m in messages if m[0] == IMU_TOPIC]
+    holes = [(deck[k], deck[k + 60]) for k in range(1000, 8000, 1000)]
+    holed = [m for m in messages if m[0] != IMU_TOPIC
+             or not any(a < m[2] < b for a, b in holes)]
+    bag = write_messages(tmp_path / 'holed', holed)
+    params = load_params()
+    pose = {'luff': 0.0, 'slew': 0.0, 'telescope': params.extension.extended_length_m}
+    record = replay.replay([bag], params, SimulatorConfig(), parse_sn_curve('B1'), pose,
+                           progress=False, max_gap_s=0.2)
+    lines = [w for w in record.bag.warnings if 'gap' in w]
+    assert len(lines) == replay.MAX_REFUSAL_LINES + 1
+    for (a, b), line in zip(holes, lines[:-1]):
+        assert line.startswith(f'{bag}: topic deck/imu: gap of {(b - a) * 1e-9:.3f} s after '
+                               f'the sample stamped {a} ns (longer than max_gap_s 0.2 s)')
+    rest = sum(b - a for a, b in holes[replay.MAX_REFUSAL_LINES:]) * 1e-9
+    assert lines[-1] == f'{bag}: topic deck/imu: 2 more gaps longer than 0.2 s ({rest:.3f} s in all)'
+    assert record.accumulator.gap_count == len(holes)
