@@ -165,6 +165,9 @@ def decode_joint_states(raws):
     lengths = np.fromiter(map(len, raws), dtype=np.int64, count=n)
     for length in np.unique(lengths):
         rows = np.flatnonzero(lengths == length)
+        if length == 0:  # an empty message (e.g. a ROS 1 one that did not convert)
+            refusal[rows] = inputs.MALFORMED
+            continue
         block = np.frombuffer(b''.join([raws[i] for i in rows]), np.uint8).reshape(-1, length)
         while rows.size:
             layout = _joint_layout(block[0].tobytes())

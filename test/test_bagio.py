@@ -348,8 +348,8 @@ def test_joint_message_that_does_not_parse_is_malformed():
     raw = TYPESTORE.serialize_cdr(TYPES[JOINT_TYPE](
         _header(T0), ['luff'], np.array([0.1]), np.zeros(0), np.zeros(0)), JOINT_TYPE)
     stamp, values, given, refusal = decode_joint_states(
-        [raw, raw[:-4], b'\x00\x01\x00\x00' + b'\xff' * 20])
-    assert refusal.tolist() == [0, inputs.MALFORMED, inputs.MALFORMED]
+        [raw, raw[:-4], b'\x00\x01\x00\x00' + b'\xff' * 20, b''])
+    assert refusal.tolist() == [0, inputs.MALFORMED, inputs.MALFORMED, inputs.MALFORMED]
     assert values[0, 0, 0] == 0.1 and not given[:, 1:].any()
 
 
