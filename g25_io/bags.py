@@ -1,10 +1,13 @@
-"""Read and write the simulator's rosbag2 bags (MCAP or sqlite3 storage, version 9 = Jazzy).
+"""Read and write the simulator's rosbag2 bags (MCAP or sqlite3 storage, version 9 = Jazzy);
+read ROS 1 bags.
 
 Reading returns structure-of-arrays series per input topic (docs/INTERFACE.md): `ImuSeries`,
 `JointSeries`, `WindSeries` in a `BagData`, each in log-time (arrival) order with the log
 time of every sample. MCAP files are read with the tolerant record walk of
-:func:`g25_io.mcap.salvage_records`, sqlite3 bags with rosbags; the messages are decoded many
-at once from their CDR bytes by :mod:`g25_io.cdr`.
+:func:`g25_io.mcap.salvage_records`, sqlite3 bags with rosbags; ROS 1 ``.bag`` files with
+rosbags, their messages of the contract's types converted to CDR (``ros1_to_cdr``: the ROS 1
+header's ``seq`` dropped, the rest is the same wire layout). The messages are then decoded
+many at once from their CDR bytes by :mod:`g25_io.cdr`, whatever the bag.
 
 Topics are matched in both forms a recorder may write: relative (``deck/imu``) and
 absolute in the root namespace (``/deck/imu``); the writer here uses the absolute form. A
@@ -17,16 +20,22 @@ missing topic, a wrong message type or a message of a wrong layout each add a li
 (:mod:`g25_dynamics.stream`) admits or refuses each, as live. ValueError (naming the file)
 only when nothing usable is left.
 """
+import bz2
 from dataclasses import dataclass, field
 from functools import partial
 import math
 from pathlib import Path
+import struct
 
+import lz4.frame
 import numpy as np
 import yaml
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
+from rosbags.rosbag1 import Reader as Ros1Reader, ReaderError as Ros1ReaderError
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.serde import SerdeError
+from rosbags.typesys.msg import normalize_msgtype
 
 from g25_io import contract
 from g25_io.cdr import IMU_DOUBLES, VECTOR3_DOUBLES, decode_joint_states, decode_stamped
@@ -176,13 +185,15 @@ def write_bag(path, topics, storage='mcap'):
 
 @dataclass
 class _Raw:
-    """Raw messages of one bag, per topic: msgtype, log times (ns, int64) and CDR bytes."""
+    """Raw messages of one bag, per topic: msgtype, log times (ns, int64) and CDR bytes;
+    ``unread`` counts the messages of a topic not read (ROS 1, a type outside the contract)."""
 
     path: Path
     msgtypes: dict = field(default_factory=dict)
     times: dict = field(default_factory=dict)
     data: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    unread: dict = field(default_factory=dict)
 
     def add(self, topic, msgtype, times, data):
         """Append messages of ``topic``: their log times (ns) and CDR bytes, in file order."""
@@ -193,20 +204,24 @@ class _Raw:
         self.data[topic].extend(data)
 
     def count(self, topic):
-        """Messages recorded on ``topic``."""
-        return len(self.data[topic])
+        """Messages recorded on ``topic``, read or not."""
+        return len(self.data[topic]) + self.unread.get(topic, 0)
 
 
 def _storage_files(path):
-    """Storage files of a bag folder (from metadata.yaml) or of a bare .mcap file."""
+    """Storage of a bag and its files: a rosbag2 folder (from metadata.yaml), a bare .mcap
+    file or a ROS 1 .bag file."""
     path = Path(path)
     if path.is_file():
+        if path.suffix == '.bag':
+            return 'ros1', [path]
         if path.suffix != '.mcap':
-            raise ValueError(f'{path}: not a rosbag2 folder or .mcap file')
+            raise ValueError(f'{path}: not a rosbag2 folder, .mcap file or ROS 1 .bag file')
         return 'mcap', [path]
     meta = path / 'metadata.yaml'
     if not meta.is_file():
-        raise ValueError(f'{path}: not a rosbag2 folder (no metadata.yaml) or .mcap file')
+        raise ValueError(f'{path}: not a rosbag2 folder (no metadata.yaml), .mcap file or '
+                         'ROS 1 .bag file')
     info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
     return info['storage_identifier'], [path / name for name in info['relative_file_paths']]
 
@@ -236,9 +251,154 @@ def _load_raw(path):
                 entry[1].append(data)
         for (topic, msgtype), (times, data) in found.items():
             raw.add(topic, msgtype, times, data)
+    elif storage == 'ros1':
+        _load_ros1(files[0], raw)
     else:
         raise ValueError(f'{path}: unsupported rosbag2 storage {storage!r}')
     return raw
+
+
+# ---------------------------------------------------------------- ROS 1 bags
+
+ROS1_CONVERTED = frozenset(t.type for t in contract.INPUTS + contract.MEASURED)
+"""Message types whose ROS 1 messages are converted to CDR when read; messages of other
+types are only counted (nothing reads them, and a camera topic would cost the most)."""
+
+
+def _ros1_to_cdr(data, msgtype):
+    """CDR bytes of a ROS 1 message of a contract type, b'' when it does not convert (a
+    definition of another layout): the decoders then count it as of a wrong layout."""
+    try:
+        return bytes(TYPESTORE.ros1_to_cdr(data, msgtype))
+    except SerdeError:
+        return b''
+
+
+def _load_ros1(path, raw):
+    """The messages of a ROS 1 bag (format 2.0) into ``raw``: read with rosbags through its
+    index; a bag rosbags refuses for its index (a recorder killed before writing it, a copy
+    cut short) by a walk over its chunks (:func:`_walk_ros1`)."""
+    try:
+        reader = Ros1Reader(path)
+        reader.open()
+    except Ros1ReaderError as exc:
+        with open(path, 'rb') as f:
+            magic = f.read(13)
+        if magic != b'#ROSBAG V2.0\n':
+            raise ValueError(f'{path}: not a ROS 1 bag (format 2.0): {exc}') from None
+        _walk_ros1(path, raw, exc)
+        return
+    found, count = {}, 0
+    try:
+        wanted = [c for c in reader.connections if c.msgtype in ROS1_CONVERTED]
+        for c in reader.connections:
+            if c.msgtype not in ROS1_CONVERTED:
+                raw.add(c.topic, c.msgtype, [], [])
+                raw.unread[c.topic] = raw.unread.get(c.topic, 0) + c.msgcount
+        for conn, timestamp, data in reader.messages(wanted):
+            entry = found.setdefault((conn.topic, conn.msgtype), ([], []))
+            entry[0].append(timestamp)
+            entry[1].append(_ros1_to_cdr(data, conn.msgtype))
+            count += 1
+    except (Ros1ReaderError, OSError, ValueError, EOFError, RuntimeError, KeyError,
+            struct.error, AssertionError) as exc:
+        # A chunk that does not decompress (lz4: RuntimeError) or parse (rosbags asserts a
+        # record's time against its index): keep what came before it.
+        raw.warnings.append(f'{path}: ROS 1 bag damaged after {count} messages ({exc}); '
+                            'the messages before were read')
+    finally:
+        reader.close()
+    for (topic, msgtype), (times, data) in found.items():
+        raw.add(topic, msgtype, times, data)
+
+
+_ROS1_OPS = {'msgdata': 2, 'chunk': 5, 'connection': 7}
+"""ROS 1 record op codes the walk reads (bag format 2.0)."""
+_DECOMPRESS = {'none': bytes, 'bz2': bz2.decompress, 'lz4': lz4.frame.decompress}
+
+
+def _ros1_fields(buf):
+    """The ``name=value`` fields of a ROS 1 record header (or connection data), as bytes."""
+    fields, offset = {}, 0
+    while offset + 4 <= len(buf):
+        (length,) = struct.unpack_from('<I', buf, offset)
+        name, _, value = bytes(buf[offset + 4:offset + 4 + length]).partition(b'=')
+        fields[name.decode(errors='replace')] = value
+        offset += 4 + length
+    return fields
+
+
+def _ros1_records(buf, offset):
+    """(header fields, data, offset after) of the records of ``buf`` from ``offset``, up to
+    the first that is cut off; then (None, None, offset of the cut record)."""
+    while offset < len(buf):
+        if offset + 4 > len(buf):
+            yield None, None, offset
+            return
+        (head,) = struct.unpack_from('<I', buf, offset)
+        start = offset + 8 + head
+        if start > len(buf):
+            yield None, None, offset
+            return
+        (size,) = struct.unpack_from('<I', buf, start - 4)
+        if start + size > len(buf):
+            yield None, None, offset
+            return
+        yield _ros1_fields(buf[offset + 4:start - 4]), buf[start:start + size], start + size
+        offset = start + size
+
+
+def _walk_ros1(path, raw, refusal):
+    """The messages of a ROS 1 bag's complete chunks, in file order, without its index; a
+    warning says why and what was lost."""
+    buf = memoryview(path.read_bytes())
+    connections, found, chunks = {}, {}, 0
+    damage = None
+    for fields, data, end in _ros1_records(buf, 13):
+        if fields is None:
+            damage = f'truncated at byte {len(buf)} (a record from byte {end} is cut off)'
+            break
+        try:
+            op = fields['op'][0]
+            if op == _ROS1_OPS['connection']:
+                connections[struct.unpack('<I', fields['conn'])[0]] = fields, data
+            if op != _ROS1_OPS['chunk']:
+                continue
+            compression = fields['compression'].decode(errors='replace')
+            messages = []
+            for inner, body, _ in _ros1_records(_DECOMPRESS[compression](data), 0):
+                if inner is None:
+                    raise ValueError('a record cut off inside the chunk')
+                op = inner['op'][0]
+                if op == _ROS1_OPS['connection']:
+                    connections[struct.unpack('<I', inner['conn'])[0]] = inner, body
+                elif op == _ROS1_OPS['msgdata']:
+                    sec, nsec = struct.unpack('<II', inner['time'])
+                    messages.append((struct.unpack('<I', inner['conn'])[0],
+                                     sec * 1_000_000_000 + nsec, body))
+        except (KeyError, IndexError, struct.error, OSError, ValueError, RuntimeError) as exc:
+            damage = f'record at byte {end - len(data)} not readable ({exc!r})'
+            break
+        for conn, stamp, body in messages:
+            entry = found.setdefault(conn, ([], []))
+            entry[0].append(stamp)
+            entry[1].append(body)
+        chunks += 1
+    for conn, (times, data) in found.items():
+        if conn not in connections:
+            continue
+        fields, definition = connections[conn]
+        topic = fields['topic'].decode(errors='replace')
+        msgtype = normalize_msgtype(_ros1_fields(definition).get('type', b'').decode(
+            errors='replace'))
+        if msgtype in ROS1_CONVERTED:
+            raw.add(topic, msgtype, times, [_ros1_to_cdr(d, msgtype) for d in data])
+        else:
+            raw.add(topic, msgtype, [], [])
+            raw.unread[topic] = raw.unread.get(topic, 0) + len(data)
+    raw.warnings.append(f'{path}: ROS 1 bag without a usable index (rosbags: {refusal})'
+                        + (f'; {damage}' if damage else '')
+                        + f'; the messages of the intact chunks ({chunks}) were read')
 
 
 def iter_raw(paths):
@@ -384,7 +544,8 @@ def _other_topics(raw, msgtype, remap):
 
 
 def read_bag(path, remap=None):
-    """Read one bag (a rosbag2 folder with MCAP or sqlite3 storage, or a bare .mcap file).
+    """Read one bag (a rosbag2 folder with MCAP or sqlite3 storage, a bare .mcap file or a
+    ROS 1 .bag file).
 
     Parameters
     ----------

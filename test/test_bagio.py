@@ -1,5 +1,5 @@
-"""Bag reading: numpy CDR decode against rosbags, both storages, remapped topics, damaged
-bags."""
+"""Bag reading: numpy CDR decode against rosbags, both storages, ROS 1 bags, remapped topics,
+damaged bags."""
 from pathlib import Path
 import shutil
 
@@ -12,6 +12,7 @@ from g25_io import bags, contract, mcap, seatrial
 from g25_io.cdr import IMU_DOUBLES, VECTOR3_DOUBLES, decode_joint_states, decode_stamped
 from g25_io.mcap import TYPESTORE
 from g25_monitor.nodes import simulator_node
+from ros1_bags import write_ros1
 
 TYPES = TYPESTORE.types
 IMU_TYPE, JOINT_TYPE, WIND_TYPE = (t.type for t in contract.INPUTS)
@@ -353,7 +354,97 @@ def test_joint_message_that_does_not_parse_is_malformed():
     assert values[0, 0, 0] == 0.1 and not given[:, 1:].any()
 
 
-# ---------------------------------------------------------------- remapping
+# ---------------------------------------------------------------- ROS 1 bags, remapping
+
+def _series_equal(a, b):
+    for name in ('imu', 'joints', 'wind'):
+        x, y = getattr(a, name), getattr(b, name)
+        for f in x.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(x, f), getattr(y, f), err_msg=f'{name}.{f}')
+
+
+@pytest.mark.parametrize('compression', [None, 'bz2', 'lz4'])
+def test_ros1_bag_reads_as_the_rosbag2_bag_of_its_messages(trial_bags, tmp_path, compression):
+    root, _, _ = trial_bags
+    messages = list(bags.iter_raw([root / 'mcap']))
+    bag = write_ros1(tmp_path / 'trial.bag', messages, compression)
+    data, expected = bags.read_bag(bag), bags.read_bag(root / 'mcap')
+    assert data.warnings == [] and data.messages == expected.messages
+    _series_equal(data, expected)
+    # Converted to CDR (the ROS 1 header's seq dropped): the bytes the rosbag2 bag holds.
+    assert [(t, m, s, r) for t, m, s, r in bags.iter_raw([bag])] == messages
+
+
+def _unindexed(bag, path):
+    """A copy of a ROS 1 bag as a killed recorder leaves it: its header's index_pos 0."""
+    source = bytearray(bag.read_bytes())
+    at = source.index(b'index_pos=') + len(b'index_pos=')
+    source[at:at + 8] = bytes(8)
+    path.write_bytes(source)
+    return path
+
+
+def test_ros1_bag_without_index_or_cut_short_gives_its_intact_chunks(trial_bags, tmp_path):
+    root, _, _ = trial_bags
+    messages = list(bags.iter_raw([root / 'mcap']))
+    bag = write_ros1(tmp_path / 'trial.bag', messages, 'lz4')
+    full = bags.read_bag(bag)
+    # Not indexed (rosbags refuses it): the walk over its chunks finds every message.
+    data = bags.read_bag(_unindexed(bag, tmp_path / 'active.bag'))
+    assert len(data.warnings) == 1 and 'not indexed' in data.warnings[0]
+    assert str(tmp_path / 'active.bag') in data.warnings[0]
+    _series_equal(data, full)
+    # Cut short: a prefix in log time, said so.
+    source = bag.read_bytes()
+    (tmp_path / 'cut.bag').write_bytes(source[:len(source) // 2])
+    data = bags.read_bag(tmp_path / 'cut.bag')
+    assert any(f'cut.bag: ROS 1 bag without a usable index' in w
+               and f'truncated at byte {len(source) // 2}' in w for w in data.warnings)
+    n = data.imu.stamp_ns.size
+    assert 0 < n < full.imu.stamp_ns.size
+    np.testing.assert_array_equal(data.imu.linear_acceleration, full.imu.linear_acceleration[:n])
+    # Nothing usable, or not a ROS 1 bag at all: an error naming the file.
+    (tmp_path / 'head.bag').write_bytes(source[:300])
+    with pytest.raises(ValueError, match='head.bag: no usable'):
+        bags.read_bag(tmp_path / 'head.bag')
+    (tmp_path / 'notes.bag').write_text('not a bag\n')
+    with pytest.raises(ValueError, match='notes.bag: not a ROS 1 bag'):
+        bags.read_bag(tmp_path / 'notes.bag')
+
+
+def test_ros1_messages_of_other_types_are_counted_not_read(tmp_path):
+    text = TYPESTORE.serialize_cdr(TYPES['std_msgs/msg/String']('gust'), 'std_msgs/msg/String')
+    topic, msgtype, _, stamps, raws = _imu_topic(_stamps(20), _still(20))
+    messages = [(topic, msgtype, s, r) for s, r in zip(stamps.tolist(), raws)]
+    messages += [('/wind', 'std_msgs/msg/String', T0 + i, text) for i in range(3)]
+    data = bags.read_bag(write_ros1(tmp_path / 'b.bag', sorted(messages, key=lambda m: m[2])))
+    assert data.imu.stamp_ns.size == 20
+    assert any('topic /wind: message type std_msgs/msg/String instead of '
+               'geometry_msgs/msg/Vector3Stamped; 3 messages ignored' in w for w in data.warnings)
+
+
+def test_ros1_messages_that_do_not_convert_are_of_a_wrong_layout(tmp_path):
+    """A ROS 1 connection of a contract type whose bytes are not of its layout (another
+    definition under the same name): dropped with the warning a rosbag2 bag gives."""
+    from rosbags.rosbag1 import Writer
+
+    from ros1_bags import NOETIC, ros1_message
+
+    writer = Writer(tmp_path / 'b.bag')
+    writer.open()
+    imu = writer.add_connection(IMU_TOPIC, IMU_TYPE, typestore=NOETIC)
+    joints = writer.add_connection(JOINT_TOPIC, JOINT_TYPE, typestore=NOETIC)
+    for i, stamp in enumerate(_stamps(10).tolist()):
+        msg = NOETIC.serialize_ros1(ros1_message(_imu_msg(stamp, (0, 0, 9.81)), i), IMU_TYPE)
+        writer.write(imu, stamp, bytes(msg)[:-8] if i in (3, 4) else msg)
+        writer.write(joints, stamp, b'\x00' * 7)
+    writer.close()
+    data = bags.read_bag(tmp_path / 'b.bag')
+    assert data.imu.stamp_ns.size == 8
+    assert any('topic deck/imu: 2 messages of a wrong layout dropped (first at message 3)' in w
+               for w in data.warnings)
+    assert data.joints.refusal.tolist() == [inputs.MALFORMED] * 10
+
 
 @pytest.mark.parametrize('storage', STORAGES)
 def test_remap_reads_a_contract_topic_from_another_name(tmp_path, storage):

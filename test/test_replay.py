@@ -1,7 +1,7 @@
-"""``g25 replay`` on bags the tests generate, in MCAP and sqlite3 storage: the contract's JSON,
-storage independence, several bags as one accumulator, the ``--out`` bag and report,
-``--remap``, deck gaps, and bad bags (a clear line each, partial results where anything is
-usable)."""
+"""``g25 replay`` on bags the tests generate, in MCAP and sqlite3 storage and as ROS 1 bags: the
+contract's JSON, storage independence, several bags as one accumulator, the ``--out`` bag and
+report, ``--remap``, deck gaps, and bad bags (a clear line each, partial results where
+anything is usable)."""
 import json
 import math
 from pathlib import Path
@@ -22,6 +22,7 @@ from g25_io import bags, contract, replay, seatrial
 from g25_io.mcap import TYPESTORE
 from g25_io.params_file import load_params
 from g25_monitor.cli import main
+from ros1_bags import write_ros1
 
 STORAGES = ('mcap', 'sqlite3')
 SPEC = seatrial.TrialSpec(duration_s=121.0, seed=21)
@@ -453,6 +454,46 @@ def test_a_bad_remap_is_one_error_line(trial, capsys, argument, problem):
     status, result, err = run(capsys, root / 'mcap', '--remap', 'wind:=/a', '--remap',
                               '/wind:=/b')
     assert status == 2 and err == ["g25 replay: error: --remap '/wind:=/b': wind remapped twice"]
+
+
+@pytest.mark.parametrize('compression', [None, 'lz4'])
+def test_a_ros1_bag_gives_the_damage_of_the_rosbag2_bag(trial, tmp_path, capsys, compression):
+    root, expected, messages = trial
+    bag = write_ros1(tmp_path / 'trial.bag', messages, compression)
+    result, whole = replayed(capsys, bag), replayed(capsys, root / 'mcap')
+    assert_contract(result, bag, expected)
+    assert result['damage'] == pytest.approx(whole['damage'], rel=1e-12, abs=0)
+    for key in FIGURES:
+        assert result[key] == pytest.approx(whole[key], rel=1e-12, abs=0), key
+    # Remapped too, and as a bag killed before it wrote its index (one warning, same figures).
+    raw = write_ros1(tmp_path / 'raw.bag', renamed(messages, {IMU_TOPIC: '/imu/data_raw'}))
+    source = bytearray(raw.read_bytes())
+    at = source.index(b'index_pos=') + len(b'index_pos=')
+    source[at:at + 8] = bytes(8)
+    (tmp_path / 'active.bag').write_bytes(source)
+    remapped = replayed(capsys, tmp_path / 'active.bag', '--remap', 'deck/imu:=/imu/data_raw',
+                        expect='ROS 1 bag without a usable index')
+    assert {k: remapped[k] for k in FIGURES} == {k: result[k] for k in FIGURES}
+
+
+def test_a_truncated_or_foreign_ros1_bag_is_a_warning_or_one_error_line(trial, tmp_path,
+                                                                       capsys):
+    _, _, messages = trial
+    source = write_ros1(tmp_path / 'trial.bag', messages, 'bz2').read_bytes()
+    cut = len(source) * 2 // 3
+    (tmp_path / 'cut.bag').write_bytes(source[:cut])
+    status, result, err = run(capsys, tmp_path / 'cut.bag')
+    assert status == 0
+    assert_warned(err, str(tmp_path / 'cut.bag'), 'ROS 1 bag without a usable index',
+                  f'truncated at byte {cut}')
+    assert 0 < result['messages']['deck/imu'] < len([m for m in messages if m[0] == IMU_TOPIC])
+    (tmp_path / 'notes.bag').write_text('#ROSBAG V1.2\nold\n')
+    (tmp_path / 'head.bag').write_bytes(source[:100])
+    for bag, problem in ((tmp_path / 'notes.bag', 'not a ROS 1 bag (format 2.0)'),
+                         (tmp_path / 'head.bag', 'no usable')):
+        status, result, err = run(capsys, bag)
+        assert status == 2 and result is None
+        assert len(err) == 1 and err[0].startswith(f'g25 replay: error: {bag}: {problem}'), err
 
 
 def test_every_deck_gap_longer_than_max_gap_is_a_warning(trial, tmp_path, capsys):

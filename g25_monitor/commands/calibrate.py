@@ -24,7 +24,8 @@ DEFAULT_FIT = ('base.rotational_stiffness_n_m_rad', calibration.ETA)
 def add_parser(subparsers):
     p = subparsers.add_parser('calibrate', help='identify modes from measured response, fit '
                               'parameters', description=__doc__.splitlines()[0])
-    p.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 folder or .mcap file')
+    p.add_argument('bags', nargs='+', metavar='BAG',
+                   help='rosbag2 folder, .mcap file or ROS 1 .bag file')
     add_remap(p)
     p.add_argument('--fit', metavar='NAME[,NAME...]', default=','.join(DEFAULT_FIT),
                    help='dotted parameter-file keys to fit (default: %(default)s)')

@@ -1,8 +1,8 @@
 """``g25 replay BAG [BAG ...]``: recorded bags through the Simulator and MinerAccumulator.
 
-BAG is a rosbag2 folder (MCAP or sqlite3 storage) or a bare .mcap file. Several bags
-continue one accumulator, in time order. ``--remap FROM:=TO`` reads the contract topic FROM
-from the recorded topic TO. A tqdm progress bar goes to stderr, and a line per
+BAG is a rosbag2 folder (MCAP or sqlite3 storage), a bare .mcap file or a ROS 1 .bag file.
+Several bags continue one accumulator, in time order. ``--remap FROM:=TO`` reads the contract
+topic FROM from the recorded topic TO. A tqdm progress bar goes to stderr, and a line per
 problem found in the bags (a refused message, a truncated file); the exit status is non-zero
 only when nothing is usable. With ``--out DIR``: ``DIR/bag`` (rosbag2, MCAP) with every input
 and output topic, and ``DIR/report.png``.
@@ -27,7 +27,8 @@ from g25_monitor.commands.arguments import add_remap, parse_remap
 def add_parser(subparsers):
     p = subparsers.add_parser('replay', help='replay recorded bags offline',
                               description=__doc__.splitlines()[0])
-    p.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 folder or .mcap file')
+    p.add_argument('bags', nargs='+', metavar='BAG',
+                   help='rosbag2 folder, .mcap file or ROS 1 .bag file')
     add_remap(p)
     p.add_argument('--out', metavar='DIR', help='write DIR/bag (MCAP) and DIR/report.png')
     p.add_argument('--sn-curve', default='B1', metavar='CURVE', help='S-N curve (default B1)')
