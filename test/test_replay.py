@@ -1,6 +1,7 @@
-"""``g25 replay`` on bags the tests generate, in MCAP and sqlite3 storage: the contract's JSON,
-storage independence, several bags as one accumulator, the ``--out`` bag and report, and
-bad bags (a clear line each, partial results where anything is usable)."""
+"""``g25 replay`` on bags the tests generate, in MCAP and sqlite3 storage and as ROS 1 bags: the
+contract's JSON, storage independence, several bags as one accumulator, the ``--out`` bag and
+report, ``--remap``, deck gaps, and bad bags (a clear line each, partial results where
+anything is usable)."""
 import json
 import math
 from pathlib import Path
@@ -16,9 +17,12 @@ from rosbags.highlevel import AnyReader
 from g25_fatigue.miner import hot_spot_stresses
 from g25_fatigue.rainflow import StreamingRainflow
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_io import bags, contract, seatrial
+from g25_dynamics.simulator import SimulatorConfig
+from g25_io import bags, contract, replay, seatrial
 from g25_io.mcap import TYPESTORE
+from g25_io.params_file import load_params
 from g25_monitor.cli import main
+from ros1_bags import write_ros1
 
 STORAGES = ('mcap', 'sqlite3')
 SPEC = seatrial.TrialSpec(duration_s=121.0, seed=21)
@@ -380,3 +384,162 @@ def test_an_unusable_bag_among_usable_ones_is_a_warning(trial, tmp_path, capsys)
     assert status == 0
     assert_warned(err, str(tmp_path / 'notes.mcap'), 'not an MCAP file', 'skipped')
     assert result['damage'] == replayed(capsys, root / 'mcap')['damage']
+
+
+# ---------------------------------------------------------------- real archives
+
+FIGURES = ('duration_s', 'messages', 'max_abs_tip_deflection_m', 'max_abs_base_stress_pa',
+           'damage', 'residue_damage', 'remaining_life_years', 'coverage')
+
+
+def renamed(messages, names):
+    """``messages`` with their topics renamed by ``names`` {old: new}."""
+    return [(names.get(t, t), *rest) for t, *rest in messages]
+
+
+def test_remap_reads_the_deck_from_another_topic(trial, tmp_path, capsys):
+    root, expected, messages = trial
+    whole = replayed(capsys, root / 'mcap')
+    bag = write_messages(tmp_path / 'raw', renamed(messages, {IMU_TOPIC: '/imu/data_raw'}))
+    # Without the remap: one line naming the bag, the topic, and the topic it may be on.
+    status, result, err = run(capsys, bag)
+    assert status == 2 and result is None and len(err) == 1
+    assert err[0].startswith(f'g25 replay: error: {bag}: no usable deck/imu samples')
+    assert (f'{bag}: no sensor_msgs/msg/Imu messages on topic deck/imu (topics of that type: '
+            '/imu/data_raw; --remap deck/imu:=/imu/data_raw reads one)') in err[0]
+    # With it: exactly the figures of the same trial on deck/imu.
+    out = tmp_path / 'out'
+    remapped = replayed(capsys, bag, '--remap', 'deck/imu:=/imu/data_raw', '--out', out)
+    assert {k: remapped[k] for k in FIGURES} == {k: whole[k] for k in FIGURES}
+    # The --out bag holds the inputs on the contract's names, and replays without a remap.
+    written, _ = read_back(out / 'bag')
+    assert set(written) == set(INPUTS) | set(OUTPUTS)
+    assert {t: written[t] for t in INPUTS} == expected['messages']
+    again = replayed(capsys, out / 'bag')
+    assert {k: again[k] for k in FIGURES} == {k: whole[k] for k in FIGURES}
+    # Every input remapped, names as a recorder of another namespace wrote them.
+    names = {IMU_TOPIC: '/vessel/imu', JOINT_TOPIC: 'gw2/joint_commands',
+             WIND_TOPIC: '/met/wind'}
+    bag = write_messages(tmp_path / 'all', renamed(messages, names), 'sqlite3')
+    result = replayed(capsys, bag, '--remap', 'deck/imu:=/vessel/imu', '--remap',
+                      'gangway/joint_commands:=/gw2/joint_commands', '--remap', 'wind:=met/wind')
+    assert {k: result[k] for k in FIGURES} == {k: whole[k] for k in FIGURES}
+
+
+def test_remap_names_the_recorded_topic_in_warnings(trial, tmp_path, capsys):
+    _, _, messages = trial
+    bad = damaged(renamed(messages, {IMU_TOPIC: '/imu/data_raw'}), '/imu/data_raw',
+                  nan_accel=(3000,))
+    bag = write_messages(tmp_path / 'bad', bad)
+    status, _, err = run(capsys, bag, '--remap', 'deck/imu:=/imu/data_raw')
+    assert status == 0
+    assert_warned(err, str(bag), 'topic /imu/data_raw (read as deck/imu): message 3000 refused '
+                  '(not_finite)')
+
+
+@pytest.mark.parametrize('argument, problem', [
+    ('deck/imu=/imu/data_raw', "--remap 'deck/imu=/imu/data_raw': expected FROM:=TO"),
+    (':=/imu/data_raw', "--remap ':=/imu/data_raw': expected FROM:=TO"),
+    ('deck/imu:=', "--remap 'deck/imu:=': expected FROM:=TO"),
+    ('imu:=/imu/data_raw', "--remap 'imu:=/imu/data_raw': 'imu' is not an input or measured "
+     'topic of the contract (deck/imu, gangway/joint_commands, wind, '
+     'g25/measured/base_strain, g25/measured/tip_imu)'),
+    ('g25/tip_deflection:=/tip', "'g25/tip_deflection' is not an input or measured topic"),
+])
+def test_a_bad_remap_is_one_error_line(trial, capsys, argument, problem):
+    root, _, _ = trial
+    status, result, err = run(capsys, root / 'mcap', '--remap', argument)
+    assert status == 2 and result is None
+    assert len(err) == 1 and err[0].startswith('g25 replay: error: ') and problem in err[0], err
+    status, result, err = run(capsys, root / 'mcap', '--remap', 'wind:=/a', '--remap',
+                              '/wind:=/b')
+    assert status == 2 and err == ["g25 replay: error: --remap '/wind:=/b': wind remapped twice"]
+
+
+@pytest.mark.parametrize('compression', [None, 'lz4'])
+def test_a_ros1_bag_gives_the_damage_of_the_rosbag2_bag(trial, tmp_path, capsys, compression):
+    root, expected, messages = trial
+    bag = write_ros1(tmp_path / 'trial.bag', messages, compression)
+    result, whole = replayed(capsys, bag), replayed(capsys, root / 'mcap')
+    assert_contract(result, bag, expected)
+    assert result['damage'] == pytest.approx(whole['damage'], rel=1e-12, abs=0)
+    for key in FIGURES:
+        assert result[key] == pytest.approx(whole[key], rel=1e-12, abs=0), key
+    # Remapped too, and as a bag killed before it wrote its index (one warning, same figures).
+    raw = write_ros1(tmp_path / 'raw.bag', renamed(messages, {IMU_TOPIC: '/imu/data_raw'}))
+    source = bytearray(raw.read_bytes())
+    at = source.index(b'index_pos=') + len(b'index_pos=')
+    source[at:at + 8] = bytes(8)
+    (tmp_path / 'active.bag').write_bytes(source)
+    remapped = replayed(capsys, tmp_path / 'active.bag', '--remap', 'deck/imu:=/imu/data_raw',
+                        expect='ROS 1 bag without a usable index')
+    assert {k: remapped[k] for k in FIGURES} == {k: result[k] for k in FIGURES}
+
+
+def test_a_truncated_or_foreign_ros1_bag_is_a_warning_or_one_error_line(trial, tmp_path,
+                                                                       capsys):
+    _, _, messages = trial
+    source = write_ros1(tmp_path / 'trial.bag', messages, 'bz2').read_bytes()
+    cut = len(source) * 2 // 3
+    (tmp_path / 'cut.bag').write_bytes(source[:cut])
+    status, result, err = run(capsys, tmp_path / 'cut.bag')
+    assert status == 0
+    assert_warned(err, str(tmp_path / 'cut.bag'), 'ROS 1 bag without a usable index',
+                  f'truncated at byte {cut}')
+    assert 0 < result['messages']['deck/imu'] < len([m for m in messages if m[0] == IMU_TOPIC])
+    (tmp_path / 'notes.bag').write_text('#ROSBAG V1.2\nold\n')
+    (tmp_path / 'head.bag').write_bytes(source[:100])
+    for bag, problem in ((tmp_path / 'notes.bag', 'not a ROS 1 bag (format 2.0)'),
+                         (tmp_path / 'head.bag', 'no usable')):
+        status, result, err = run(capsys, bag)
+        assert status == 2 and result is None
+        assert len(err) == 1 and err[0].startswith(f'g25 replay: error: {bag}: {problem}'), err
+
+
+def test_every_deck_gap_longer_than_max_gap_is_a_warning(trial, tmp_path, capsys):
+    _, _, messages = trial
+    deck = [m[2] for m in messages if m[0] == IMU_TOPIC]
+    before, after = deck[3000], deck[3000 + 1300]  # 6.5 s without deck samples
+    holed = [m for m in messages if m[0] != IMU_TOPIC or not before < m[2] < after]
+    bag = write_messages(tmp_path / 'holed', holed)
+    status, result, err = run(capsys, bag)
+    assert status == 0
+    gap = [line for line in err if 'gap of' in line]
+    assert gap == [f'g25 replay: warning: {bag}: topic deck/imu: gap of '
+                   f'{(after - before) * 1e-9:.3f} s after the sample stamped {before} ns '
+                   '(longer than max_gap_s 5 s): not covered, the dynamics restart after it']
+    # (the accumulator's float seconds of the stamps resolve about 0.2 us)
+    assert result['coverage']['gap_s'] == pytest.approx((after - before) * 1e-9, abs=1e-6)
+    # At a seam between bags (a recorder stopped for a while), naming both.
+    seam = deck[3000] + 1
+    first = write_messages(tmp_path / 'first', [m for m in holed if m[2] < seam])
+    second = write_messages(tmp_path / 'second', [m for m in holed if m[2] >= seam], 'sqlite3')
+    status, split, err = run(capsys, second, first)
+    assert status == 0 and split['coverage'] == result['coverage']
+    assert_warned(err, f'{first}: topic deck/imu: gap of {(after - before) * 1e-9:.3f} s after '
+                  f'the sample stamped {before} ns to the first sample of {second}')
+    # No gap, no line: the deck at its 200 Hz, the joints at 20 Hz do not count.
+    assert not any('gap of' in line for line in run(capsys, write_messages(
+        tmp_path / 'whole', messages))[2])
+
+
+def test_gap_lines_are_capped_per_bag_with_a_count(trial, tmp_path):
+    """Seven gaps of 0.3 s against a 0.2 s limit: five lines and one for the other two."""
+    _, _, messages = trial
+    deck = [m[2] for m in messages if m[0] == IMU_TOPIC]
+    holes = [(deck[k], deck[k + 60]) for k in range(1000, 8000, 1000)]
+    holed = [m for m in messages if m[0] != IMU_TOPIC
+             or not any(a < m[2] < b for a, b in holes)]
+    bag = write_messages(tmp_path / 'holed', holed)
+    params = load_params()
+    pose = {'luff': 0.0, 'slew': 0.0, 'telescope': params.extension.extended_length_m}
+    record = replay.replay([bag], params, SimulatorConfig(), parse_sn_curve('B1'), pose,
+                           progress=False, max_gap_s=0.2)
+    lines = [w for w in record.bag.warnings if 'gap' in w]
+    assert len(lines) == replay.MAX_REFUSAL_LINES + 1
+    for (a, b), line in zip(holes, lines[:-1]):
+        assert line.startswith(f'{bag}: topic deck/imu: gap of {(b - a) * 1e-9:.3f} s after '
+                               f'the sample stamped {a} ns (longer than max_gap_s 0.2 s)')
+    rest = sum(b - a for a, b in holes[replay.MAX_REFUSAL_LINES:]) * 1e-9
+    assert lines[-1] == f'{bag}: topic deck/imu: 2 more gaps longer than 0.2 s ({rest:.3f} s in all)'
+    assert record.accumulator.gap_count == len(holes)

@@ -16,6 +16,7 @@ import yaml
 from g25_dynamics import calibration
 from g25_io import bags, contract
 from g25_io.params_file import load_params
+from g25_monitor.commands.arguments import add_remap, parse_remap
 
 DEFAULT_FIT = ('base.rotational_stiffness_n_m_rad', calibration.ETA)
 
@@ -23,7 +24,9 @@ DEFAULT_FIT = ('base.rotational_stiffness_n_m_rad', calibration.ETA)
 def add_parser(subparsers):
     p = subparsers.add_parser('calibrate', help='identify modes from measured response, fit '
                               'parameters', description=__doc__.splitlines()[0])
-    p.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 folder or .mcap file')
+    p.add_argument('bags', nargs='+', metavar='BAG',
+                   help='rosbag2 folder, .mcap file or ROS 1 .bag file')
+    add_remap(p)
     p.add_argument('--fit', metavar='NAME[,NAME...]', default=','.join(DEFAULT_FIT),
                    help='dotted parameter-file keys to fit (default: %(default)s)')
     p.add_argument('--min-seconds', type=float, default=120.0, metavar='S',
@@ -34,12 +37,12 @@ def add_parser(subparsers):
     return p
 
 
-def measured_response(paths):
+def measured_response(paths, remap=None):
     """(stamps ns, {plane: channels (n, k)}, telescope length (m) at each stamp) of the bags'
     measured response: the base strain z for the vertical plane; the base strain x and the
     tip IMU's rate about the boom (torsion) for the horizontal one, each where the bag has it,
     on the stamps of the base strain (or of the tip IMU without it)."""
-    _, parts = bags.read_bags(paths)
+    _, parts = bags.read_bags(paths, remap)
     stamps, channels, lengths = [], {plane: [] for plane in calibration.PLANES}, []
     for part in parts:
         strain, tip = part.base_strain, part.tip_imu
@@ -83,7 +86,7 @@ def run(args):
             calibration.value(params, name)
         except AttributeError:
             raise ValueError(f'--fit: {name!r} is not a key of the parameter file') from None
-    stamps, responses, lengths = measured_response(args.bags)
+    stamps, responses, lengths = measured_response(args.bags, parse_remap(args.remap))
     identified, notes = calibration.identify_bins(stamps, responses, lengths, args.min_seconds)
     if not identified:
         raise ValueError(f'{", ".join(args.bags)}: no mode identified: ' + '; '.join(notes))
