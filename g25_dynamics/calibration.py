@@ -70,7 +70,7 @@ def _model_table(params, identified, count):
             for m in identified}
 
 
-def match_modes(params, identified, count=12, tolerance=0.15):
+def match_modes(params, identified, count=12, tolerance=0.20):
     """The index of the model mode nearest in frequency to each identified mode, among the
     lowest ``count`` of its plane at its length (with the parameters before the fit); None
     where none is within ``tolerance`` (relative) of it, or where another identified mode of
@@ -178,6 +178,12 @@ def fit_parameters(params, identified, names, count=12, rounds=3):
     return fit
 
 
+def _listed(identified, used):
+    """The modes ``used`` of ``identified`` in words, for a message."""
+    return ', '.join(f'{m.plane} {m.f_hz:.3f} Hz at {m.length_m:.2f} m'
+                     for m in (identified[i] for i in used)) or 'none'
+
+
 def _fit_matched(params, identified, names, count, index):
     """:func:`fit_parameters` for the model mode ``index`` of each identified mode."""
     used = [i for i, m in enumerate(identified) if index[i] is not None
@@ -195,6 +201,9 @@ def _fit_matched(params, identified, names, count, index):
     before = modelled(params)
     fitted = params
     if stiffness:
+        if len(used) <= len(stiffness):
+            raise ValueError(f'{len(stiffness)} stiffness parameters to fit need more matched '
+                             f'modes than that, {len(used)} matched: {_listed(identified, used)}')
         start = np.array([value(params, n) for n in stiffness])
 
         def residual(scale):
@@ -204,6 +213,11 @@ def _fit_matched(params, identified, names, count, index):
         result = scipy.optimize.least_squares(residual, np.ones(len(stiffness)),
                                               bounds=(0.01, 100.0), x_scale=0.1,
                                               diff_step=1e-4)
+        sensitivity = np.linalg.norm(result.jac, axis=0)
+        for name, norm in zip(stiffness, sensitivity):
+            if not norm > 1e-6 * sensitivity.max():
+                raise ValueError(f'{name}: none of the matched modes depends on it: '
+                                 f'{_listed(identified, used)}')
         scale_std = _linear_std(result.jac, result.fun, len(used) - len(stiffness))
         fitted = with_values(params, dict(zip(stiffness, start * result.x)))
         for n, v0, x, s in zip(stiffness, start, result.x, scale_std):

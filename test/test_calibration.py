@@ -9,7 +9,10 @@ import pytest
 from g25_dynamics import calibration
 from g25_io.params_file import load_params
 
+pytestmark = pytest.mark.slow  # every fit solves the FE eigenproblems hundreds of times
+
 KR = 'base.rotational_stiffness_n_m_rad'
+G = 'material.shear_modulus_pa'
 LENGTHS = (16.0, 20.0, 25.0)
 MODES = {'vertical': 2, 'horizontal': 3}
 
@@ -50,16 +53,27 @@ def test_dotted_keys_read_and_set(params):
 ])
 def test_the_fit_recovers_the_truth(params, f_error, zeta_error, bound_kr, bound_eta):
     truth = calibration.with_values(params, {
-        KR: 0.8 * calibration.value(params, KR),
+        KR: 0.8 * calibration.value(params, KR), G: 1.3 * calibration.value(params, G),
         calibration.ETA: 1.5 * calibration.value(params, calibration.ETA)})
     modes = truth_modes(truth, f_error, zeta_error)
-    fit = calibration.fit_parameters(params, modes, [KR, calibration.ETA])
+    fit = calibration.fit_parameters(params, modes, [KR, G, calibration.ETA])
     # Each identified mode was matched to the model mode it came from.
     assert fit.mode_index == [i for _ in LENGTHS for n in MODES.values() for i in range(n)]
-    for name, bound in ((KR, bound_kr), (calibration.ETA, bound_eta)):
+    for name, bound in ((KR, bound_kr), (G, bound_kr), (calibration.ETA, bound_eta)):
         true = calibration.value(truth, name)
         assert abs(fit.values[name] / true - 1) <= bound
         if f_error:
             assert abs(fit.values[name] - true) <= 3 * fit.std[name]
     assert fit.rms_error_after_hz < fit.rms_error_before_hz
     assert calibration.value(fit.params, KR) == fit.values[KR]
+
+
+def test_a_fit_the_modes_cannot_determine_is_refused(params):
+    """As many matched modes as stiffness parameters leaves no check of the fit; a parameter
+    no matched mode depends on (the torsion factor from vertical modes) is not fitted."""
+    vertical = [m for m in truth_modes(params) if m.plane == 'vertical']
+    with pytest.raises(ValueError, match='2 stiffness parameters to fit need more matched '
+                                         'modes than that, 2 matched: vertical'):
+        calibration.fit_parameters(params, vertical[:2], [KR, G])
+    with pytest.raises(ValueError, match=f'^{G}: none of the matched modes depends on it'):
+        calibration.fit_parameters(params, vertical, [KR, G])

@@ -17,6 +17,8 @@ from g25_dynamics import calibration
 from g25_io.params_file import default_params_path, load_params
 from g25_monitor import cli
 
+pytestmark = pytest.mark.slow  # minutes of sea trial, generated and identified
+
 KR = 'base.rotational_stiffness_n_m_rad'
 G = 'material.shear_modulus_pa'
 FIT = ','.join([KR, calibration.ETA, G])
@@ -124,3 +126,26 @@ def test_a_bad_remap_is_a_one_line_error(tmp_path, capsys):
         status, _, err = calibrate(capsys, tmp_path / 'none', '--remap', argument)
         assert status == 2 and err.count('\n') == 1
         assert err.startswith(f"g25 calibrate: error: --remap '{argument}': ") and problem in err
+
+
+BUNDLED = default_params_path().parents[1] / 'bags'
+
+
+def test_the_bundled_measured_bag_is_what_its_command_makes(tmp_path):
+    """bags/README.md: the same command gives a byte-identical bag."""
+    remade = tmp_path / 'measured_transfer'
+    assert cli.main(['make-bag', str(remade), '--duration', '360', '--preset', 'uncompensated',
+                     '--wind-speed', '15', '--seed', '4', '--truth',
+                     str(BUNDLED / 'measured_transfer_truth.yaml'), '--json']) == 0
+    for name in ('measured_transfer_0.mcap', 'metadata.yaml'):
+        assert (remade / name).read_bytes() == (BUNDLED / 'measured_transfer' / name).read_bytes()
+
+
+def test_the_bundled_measured_bag_calibrates_towards_its_truth(capsys):
+    """Six minutes, 240 s of them at 24 m: k_r +0.3 %, G +2.9 %, eta -2.4 % (VALIDATION §8)."""
+    truth = load_params(BUNDLED / 'measured_transfer_truth.yaml')
+    status, result, _ = calibrate(capsys, BUNDLED / 'measured_transfer', '--fit', FIT)
+    assert status == 0
+    for name, bound in ((KR, 0.02), (G, 0.05), (calibration.ETA, 0.15)):
+        assert abs(result['parameters'][name]['after'] / calibration.value(truth, name) - 1) \
+            < bound, name

@@ -15,6 +15,8 @@ from g25_io import bags, contract, measured, replay
 from g25_io.params_file import default_params_path, load_params
 from g25_monitor import cli
 
+pytestmark = pytest.mark.slow  # minutes of sea trial, generated and identified
+
 KR_SCALE = 0.8
 START = {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0}
 

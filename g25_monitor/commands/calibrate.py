@@ -90,7 +90,10 @@ def run(args):
     identified, notes = calibration.identify_bins(stamps, responses, lengths, args.min_seconds)
     if not identified:
         raise ValueError(f'{", ".join(args.bags)}: no mode identified: ' + '; '.join(notes))
-    fit = calibration.fit_parameters(params, identified, names)
+    try:
+        fit = calibration.fit_parameters(params, identified, names)
+    except ValueError as exc:
+        raise ValueError('; '.join([f'{", ".join(args.bags)}: {exc}', *notes])) from None
     result = {
         'bags': list(args.bags),
         'identified': [{'length_m': m.length_m, 'plane': m.plane, 'f_hz': m.f_hz,
