@@ -6,6 +6,7 @@ module reads the file, parses the YAML and hands the mapping to
 :class:`~g25_dynamics.params.ParameterError` naming the file (and the key).
 """
 from pathlib import Path
+import re
 
 import yaml
 
@@ -36,3 +37,32 @@ def load_params(path=None):
         line = f' at line {mark.line + 1}' if mark is not None else ''
         raise ParameterError(f'{path}: not valid YAML{line}') from None
     return params_from_dict(data, str(path))
+
+
+_LINE = re.compile(r'^(?P<indent> *)(?P<key>[A-Za-z_]\w*):(?P<gap> *)(?P<value>[^#\s][^#]*?)?'
+                   r'(?P<comment> *#.*)?$')
+
+
+def with_values_text(text, values, comments):
+    """The text of a parameter file (block-style YAML) with the dotted keys of ``values`` set,
+    everything else as it was (comments, order, layout); each changed line's comment becomes
+    ``comments[key]``. Raises ValueError naming a key the text does not hold."""
+    lines, path, done = text.splitlines(), [], set()
+    for i, line in enumerate(lines):
+        match = _LINE.match(line)
+        if not match:
+            continue
+        depth = len(match['indent'])
+        while path and path[-1][0] >= depth:
+            path.pop()
+        key = '.'.join([k for _, k in path] + [match['key']])
+        if match['value'] is None:
+            path.append((depth, match['key']))
+        elif key in values:
+            lines[i] = (f'{match["indent"]}{match["key"]}:{match["gap"] or " "}'
+                        f'{float(values[key])!r}  # {comments[key]}')
+            done.add(key)
+    missing = sorted(set(values) - done)
+    if missing:
+        raise ValueError(f'{", ".join(missing)}: not a value line of the parameter file')
+    return '\n'.join(lines) + '\n'

@@ -71,8 +71,15 @@ def test_the_fit_recovers_the_truth(trial, capsys, tmp_path):
         model = calibration.model_frequencies_hz(after, mode['length_m'], mode['plane'],
                                                  mode['model_mode'] + 1)[-1]
         assert abs(model - mode['f_hz']) <= 3 * mode['f_std_hz'] + 1e-3 * mode['f_hz']
-    header = (tmp_path / 'fitted.yaml').read_text().splitlines()[:5]
-    assert str(measured) in header[0] and any(KR in line for line in header)
+    # The file is the defaults' line for line, comments too, but for the header and the
+    # fitted values, whose comments say where they came from.
+    written = (tmp_path / 'fitted.yaml').read_text().splitlines()
+    assert str(measured) in written[0]
+    source = default_params_path().read_text().splitlines()
+    changed = [(a, b) for a, b in zip(source, written[2:]) if a != b]
+    assert len(written) == len(source) + 2 and len(changed) == 3
+    for old, new in changed:
+        assert new.split(':')[0] == old.split(':')[0] and '# [g25 calibrate]' in new
     assert calibration.value(after, KR) == fitted[KR]['after']
     assert (tmp_path / 'plots' / 'calibration.png').stat().st_size > 10_000
 

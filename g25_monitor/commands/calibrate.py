@@ -11,11 +11,10 @@ length: identified (error bars), the model before and after.
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from g25_dynamics import calibration
 from g25_io import bags, contract
-from g25_io.params_file import load_params
+from g25_io.params_file import load_params, with_values_text
 from g25_monitor.commands.arguments import add_remap, parse_remap
 
 DEFAULT_FIT = ('base.rotational_stiffness_n_m_rad', calibration.ETA)
@@ -114,20 +113,16 @@ def run(args):
 
 
 def write_params(path, source, result):
-    """The parameter file ``source`` with the fitted values, their provenance as its header."""
-    data = yaml.safe_load(source.read_text())
+    """The parameter file ``source`` with the fitted values, each with its provenance in its
+    comment and the fit's in the header; the rest of the file (comments too) as it was."""
     header = [f'# Fitted by g25 calibrate to the modes identified in {", ".join(result["bags"])}',
               f'# (rms frequency error {result["frequency_rms_error_before"]:.4g} Hz before, '
-              f'{result["frequency_rms_error_after"]:.4g} Hz after), from {source}:']
-    for name, fitted in result['parameters'].items():
-        node = data
-        *parents, leaf = name.split('.')
-        for part in parents:
-            node = node[part]
-        node[leaf] = fitted['after']
-        header.append(f'#   {name}: {fitted["before"]:.6g} -> {fitted["after"]:.6g} '
-                      f'(std {fitted["std"]:.3g})')
-    path.write_text('\n'.join(header) + '\n' + yaml.safe_dump(data, sort_keys=False))
+              f'{result["frequency_rms_error_after"]:.4g} Hz after), from {source}.']
+    fitted = {name: p['after'] for name, p in result['parameters'].items()}
+    comments = {name: f'[g25 calibrate] {p["before"]:.6g} before, std {p["std"]:.3g}'
+                for name, p in result['parameters'].items()}
+    path.write_text('\n'.join(header) + '\n'
+                    + with_values_text(source.read_text(), fitted, comments))
     load_params(path)  # what was written is a valid parameter file
 
 
