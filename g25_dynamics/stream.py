@@ -186,9 +186,8 @@ class GangwayStream:
                 and stamps_ns[0] - previous_deck_ns <= self.max_gap_ns):
             # One deck sample, nothing held or waiting: the rule's order is the sample alone.
             self.newest_ns = self.applied_ns = max(self.newest_ns, int(stamps_ns[0]))
-            t = (stamps_ns - self.origin_ns) * 1e-9
             return PushResult(codes, columns, np.zeros(1, bool), stamps_ns,
-                              self.simulator.run_rows(t, kinds, rows), np.zeros(1, bool))
+                              self._run_deck(stamps_ns, rows), np.zeros(1, bool))
         if (kinds.size == 1 and accepted[0] and self.started and self.window_ns
                 and not self._waiting[2].any()
                 and (kinds[0] != kernel.DECK
@@ -341,17 +340,24 @@ class GangwayStream:
             outputs = self._run(kind_all[order], stamp_all[order],
                                 np.concatenate([held_rows[go], wait_rows[:k]])[order],
                                 np.zeros(k, bool))
-        else:  # deck samples alone: what _run does with them, without its general bookkeeping
-            t = (run_ns - self.origin_ns) * 1e-9
-            outputs = self.simulator.run_rows(
-                np.maximum.accumulate(np.maximum(t, self.simulator.time_s)),
-                np.full(k, kernel.DECK), wait_rows[:k])
+        else:
+            outputs = self._run_deck(run_ns, wait_rows[:k])
         self.applied_ns = int(run_ns[-1])
         return PushResult(codes, columns, np.array([late]), run_ns, outputs, np.zeros(k, bool))
+
+    def _run_deck(self, stamps_ns, rows):
+        """:meth:`_run` of deck rows alone in the running record, without its bookkeeping
+        (the node's steady state): each at its stamp, or at the time reached if later."""
+        t = (stamps_ns - self.origin_ns) * 1e-9
+        t = np.maximum.accumulate(np.maximum(t, self.simulator.time_s))
+        return self.simulator.run_rows(t, np.full(t.size, kernel.DECK), rows)
 
     def _run(self, kinds, stamps_ns, rows, record_start):
         """Apply ordered rows record by record, restarting the simulator where one starts;
         returns the outputs at the deck rows."""
+        if self.origin_ns is not None and not record_start.any() \
+                and np.all(kinds == kernel.DECK):
+            return self._run_deck(stamps_ns, rows)
         outputs = np.empty((np.count_nonzero(kinds == kernel.DECK), kernel.OUTPUTS))
         deck_rows = np.flatnonzero(kinds == kernel.DECK)
         starts = deck_rows[record_start]
