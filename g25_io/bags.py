@@ -543,7 +543,7 @@ def _other_topics(raw, msgtype, remap):
                   if m == msgtype and raw.count(t) and _relative(t) not in taken)
 
 
-def read_bag(path, remap=None):
+def read_bag(path, remap=None, topics=None):
     """Read one bag (a rosbag2 folder with MCAP or sqlite3 storage, a bare .mcap file or a
     ROS 1 .bag file).
 
@@ -552,6 +552,8 @@ def read_bag(path, remap=None):
     path : the bag.
     remap : {contract topic: recorded topic} to read a contract topic from another name
         (:func:`check_remap`); the series, counts and warnings keep the contract's names.
+    topics : the contract topics to decode (default every one); the others are neither
+        decoded nor counted nor warned of.
 
     Returns
     -------
@@ -568,6 +570,8 @@ def read_bag(path, remap=None):
     raw = _load_raw(path)
     data = BagData(paths=[str(path)], warnings=list(raw.warnings), remap=remap)
     for topic, (msgtype, attr, decode) in _TOPICS.items():
+        if topics is not None and topic not in topics:
+            continue
         name = remap.get(topic, topic)
         recorded = [t for t in raw.msgtypes if _relative(t) == _relative(name)]
         raws, times = [], [np.zeros(0, dtype=np.int64)]
@@ -602,9 +606,9 @@ def read_bag(path, remap=None):
     return data
 
 
-def read_bags(paths, remap=None):
+def read_bags(paths, remap=None, topics=None):
     """Read several bags as one stream: `read_bag` each, in arrival order, with one remap
-    (:func:`check_remap`; a bad one raises before any bag is read).
+    (:func:`check_remap`; a bad one raises before any bag is read) and the same ``topics``.
 
     Bags are ordered by their first log time (then first stamp): the order a recorder wrote
     them in, which the stream rule then applies as one arrival sequence. A bag with nothing
@@ -624,7 +628,7 @@ def read_bags(paths, remap=None):
     parts, skipped = [], []
     for path in paths:
         try:
-            parts.append(read_bag(path, remap))
+            parts.append(read_bag(path, remap, topics))
         except ValueError as exc:
             skipped.append(exc)
     if not parts:
@@ -634,7 +638,8 @@ def read_bags(paths, remap=None):
                      warnings=[f'{exc}; skipped' for exc in skipped]
                      + [w for b in parts for w in b.warnings], remap=remap)
     for topic in _INPUTS:
-        merged.messages[topic] = sum(b.messages.get(topic, 0) for b in parts)
+        if topics is None or topic in topics:
+            merged.messages[topic] = sum(b.messages.get(topic, 0) for b in parts)
     return merged, parts
 
 

@@ -506,3 +506,18 @@ def test_a_bad_remap_names_the_topic(tmp_path):
         with pytest.raises(ValueError, match=problem.replace('(', r'\(').replace(')', r'\)')):
             bags.read_bags([tmp_path / 'b'], remap)
     assert bags.check_remap({'/wind': '/vessel/wind'}) == {'wind': '/vessel/wind'}
+
+
+def test_reading_some_topics_decodes_only_those():
+    """``topics``: the others are not decoded, counted or warned of (g25 calibrate reads the
+    joint commands and the measured response, not the deck motion)."""
+    path = Path(__file__).parents[1] / 'bags/measured_transfer'
+    everything = bags.read_bag(path)
+    some = bags.read_bag(path, topics={contract.JOINT_COMMANDS.name,
+                                       contract.MEASURED_TIP_IMU.name})
+    assert some.imu is None and some.wind is None and some.base_strain is None
+    assert set(some.messages) == {contract.JOINT_COMMANDS.name, contract.MEASURED_TIP_IMU.name}
+    assert not some.warnings and not everything.warnings
+    for attr in ('joints', 'tip_imu'):
+        for name, a in vars(getattr(some, attr)).items():
+            np.testing.assert_array_equal(a, getattr(getattr(everything, attr), name))

@@ -41,7 +41,8 @@ def measured_response(paths, remap=None):
     measured response: the base strain z for the vertical plane; the base strain x and the
     tip IMU's rate about the boom (torsion) for the horizontal one, each where the bag has it,
     on the stamps of the base strain (or of the tip IMU without it)."""
-    _, parts = bags.read_bags(paths, remap)
+    _, parts = bags.read_bags(paths, remap, topics={contract.JOINT_COMMANDS.name}
+                              | {t.name for t in contract.MEASURED})
     stamps, channels, lengths = [], {plane: [] for plane in calibration.PLANES}, []
     for part in parts:
         strain, tip = part.base_strain, part.tip_imu
