@@ -47,7 +47,11 @@ def block_toeplitz(correlations, block_rows):
     """The block Toeplitz matrix T (p m, p m) of SSI-cov, T[r, c] = R_(p + r - c) (blocks,
     r, c = 0..p-1, p = ``block_rows``): lags 1 to 2p - 1 of ``correlations``."""
     p = block_rows
-    return np.block([[correlations[p + r - c] for c in range(p)] for r in range(p)])
+    m = correlations.shape[1]
+    lags = p + np.arange(p)[:, None] - np.arange(p)[None, :]
+    # One gather of (p, p, m, m) blocks laid out as (p m, p m): np.block of p^2 small arrays
+    # is a Python walk, 16 of 18 s of a 180 s record at 200 Hz.
+    return correlations[lags].transpose(0, 2, 1, 3).reshape(p * m, p * m)
 
 
 def ssi_poles(y, dt, block_rows, orders):
