@@ -25,7 +25,10 @@ NOT_FINITE, OUT_OF_RANGE, UNKNOWN_JOINT, MALFORMED, STAMP_BACKWARDS, STAMP_FUTUR
 
 STRESS = 4
 """Kind of a base-stress row (``g25/base_stress``: σ_x, σ_z in Pa), beside the kernel's kinds."""
-KINDS = 5
+MEASURED_STRAIN = 5
+"""Kind of a measured-strain row (``g25/measured/base_strain``: ε_x, ε_z, dimensionless, and
+in column 2 Young's modulus E in Pa, which makes them stress: :func:`strain_row`)."""
+KINDS = 6
 
 MAX_SPECIFIC_FORCE_M_S2 = 100.0
 """|specific force| beyond which a deck reading is no vessel motion (contract: 100 m/s^2)."""
@@ -39,7 +42,8 @@ QUATERNION_NORM = (0.5, 1.5)
 """An orientation whose norm is outside this is not a rotation (it is normalized inside)."""
 
 INPUT_NAMES = {kernel.DECK: 'deck/imu', kernel.JOINTS: 'gangway/joint_commands',
-               kernel.WIND: 'wind', STRESS: 'g25/base_stress'}
+               kernel.WIND: 'wind', STRESS: 'g25/base_stress',
+               MEASURED_STRAIN: 'g25/measured/base_strain'}
 COLUMN_NAMES = {
     kernel.DECK: tuple(f'{field}.{axis}' for field, axes in (
         ('linear_acceleration', 'xyz'), ('angular_velocity', 'xyz'), ('orientation', 'xyzw'))
@@ -49,6 +53,7 @@ COLUMN_NAMES = {
     kernel.WIND: ('vector.x', 'vector.y', 'vector.z') +
     tuple(f'field factor {k}' for k in range(kernel.WIND_POINTS)),
     STRESS: ('vector.x', 'vector.z'),
+    MEASURED_STRAIN: ('vector.x', 'vector.z'),
 }
 
 InputBounds = namedtuple('InputBounds', ['joint_low', 'joint_high'])
@@ -98,7 +103,8 @@ def value_refusal(kind, row, joint_low, joint_high):
 
     Deck: specific force always given, angular velocity and orientation where their bit of
     column ``DECK_GIVEN`` is set; joints: the columns whose bit of ``JOINT_GIVEN`` is set,
-    positions within ``joint_low``..``joint_high``; wind: the velocity; stress: σ_x, σ_z.
+    positions within ``joint_low``..``joint_high``; wind: the velocity; stress: σ_x, σ_z;
+    measured strain: ε_x, ε_z, out of range where |ε| E is (the stress bound).
     """
     if kind == kernel.DECK:
         given = int(row[kernel.DECK_GIVEN])
@@ -144,8 +150,9 @@ def value_refusal(kind, row, joint_low, joint_high):
     c = _first_not_finite(row, 0, 2)
     if c >= 0:
         return NOT_FINITE, c
+    scale = row[2] if kind == MEASURED_STRAIN else 1.0
     for c in range(2):
-        if abs(row[c]) > MAX_STRESS_PA:
+        if abs(row[c]) * scale > MAX_STRESS_PA:
             return OUT_OF_RANGE, c
     return 0, -1
 
@@ -165,7 +172,7 @@ def admit(kinds, stamps_ns, rows, last_ns, joint_low, joint_high, codes, columns
         kind = kinds[i]
         code, column = value_refusal(kind, rows[i], joint_low, joint_high)
         if code == 0:
-            strict = kind == kernel.DECK or kind == STRESS
+            strict = kind == kernel.DECK or kind == STRESS or kind == MEASURED_STRAIN
             if latest_ns is not None and stamps_ns[i] > latest_ns[i]:
                 code = STAMP_FUTURE
             elif stamps_ns[i] < last_ns[kind] or (strict and stamps_ns[i] == last_ns[kind]):
@@ -173,6 +180,28 @@ def admit(kinds, stamps_ns, rows, last_ns, joint_low, joint_high, codes, columns
             else:
                 last_ns[kind] = stamps_ns[i]
         codes[i], columns[i] = code, column
+
+
+def admit_one(kind, stamp_ns, row, last_ns, latest_ns=None):
+    """:func:`admit` of one sample of ``kind`` (a stress or measured-strain row; int ns; the
+    latest stamp allowed, int ns, or None for no clock): (code, column), ``last_ns`` moved on
+    if it is admitted. What the fatigue node applies to each base-stress sample and both
+    nodes to each measured-strain sample."""
+    codes, columns = np.zeros(1, np.int64), np.zeros(1, np.int64)
+    admit(np.array([kind]), np.array([stamp_ns], np.int64), row[None], last_ns, _NO_JOINTS,
+          _NO_JOINTS, codes, columns, None if latest_ns is None else np.array([latest_ns]))
+    return int(codes[0]), int(columns[0])
+
+
+_NO_JOINTS = np.zeros(3)
+
+
+def strain_row(strain_x, strain_z, youngs_modulus_pa):
+    """The row of a measured base-strain sample: ε_x, ε_z (dimensionless) and E (Pa), which
+    makes them the stress checked against the base-stress bound (10 GPa)."""
+    row = np.zeros(kernel.ROW)
+    row[0], row[1], row[2] = strain_x, strain_z, youngs_modulus_pa
+    return row
 
 
 def last_stamps():

@@ -4,8 +4,10 @@ The file is one JSON object ``{"schema_version", "sha256", "state"}``; ``sha256`
 digest of the canonical JSON of ``state`` (sorted keys, no spaces), which holds the damage,
 cycles and rainflow residue per hot spot, the sample count, the first and last sample times,
 the coverage (``gap_s``, ``gap_count`` and the last gaps; a file without them, from before
-they existed, loads as having no gaps) and the S-N curve with its parameters. Floats are written by ``repr`` and so come back
-bit-identical.
+they existed, loads as having no gaps) and the S-N curve with its parameters; and, once a
+measured response has been counted beside the model's, ``state["measured"]``: the state of
+that second accumulator, alike (a file without it, from before, loads with no measured part).
+Floats are written by ``repr`` and so come back bit-identical.
 
 Saving is atomic: the JSON is written to ``<name>.tmp`` in the same directory, flushed and
 fsync'ed, renamed over the file with ``os.replace`` and the directory is fsync'ed; a crash at
@@ -57,7 +59,7 @@ def _fsync_directory(directory):
         os.close(fd)
 
 
-def save_state(path, accumulator):
+def save_state(path, accumulator, measured=None):
     """Write the accumulator's state to ``path`` atomically (write, fsync, rename, fsync dir).
 
     Parameters
@@ -66,9 +68,13 @@ def save_state(path, accumulator):
         State file; its directory must exist. A file already there is replaced only once the
         new one is complete on disk.
     accumulator : MinerAccumulator
+    measured : MinerAccumulator or None
+        The measured response's accumulator, saved beside it (``state["measured"]``).
     """
     path = Path(path)
     state = accumulator.state()
+    if measured is not None:
+        state['measured'] = measured.state()
     document = {'schema_version': SCHEMA_VERSION,
                 'sha256': hashlib.sha256(_canonical(state).encode()).hexdigest(),
                 'state': state}
@@ -96,7 +102,12 @@ def _move_aside(path, reason):
 
 
 def load_state(path, curve, max_gap_s=5.0):
-    """Restore the accumulator saved in ``path``, which must be for ``curve``.
+    """The model's accumulator of :func:`load_states` (the measured part, if any, left)."""
+    return load_states(path, curve, max_gap_s)[0]
+
+
+def load_states(path, curve, max_gap_s=5.0):
+    """Restore the accumulators saved in ``path``, which must be for ``curve``.
 
     Parameters
     ----------
@@ -110,7 +121,8 @@ def load_state(path, curve, max_gap_s=5.0):
 
     Returns
     -------
-    MinerAccumulator
+    (MinerAccumulator, MinerAccumulator or None)
+        The model's, and the measured response's (None in a file without it).
 
     Raises
     ------
@@ -140,8 +152,13 @@ def load_state(path, curve, max_gap_s=5.0):
             reason = 'mismatch'
         else:
             try:
-                return MinerAccumulator.from_state(state, max_gap_s)
-            except (ValueError, KeyError, TypeError, IndexError) as exc:
+                measured = state.get('measured')
+                if measured is not None and measured.get('curve') != state['curve']:
+                    raise ValueError('the measured part is for another S-N curve')
+                return (MinerAccumulator.from_state(state, max_gap_s),
+                        None if measured is None else
+                        MinerAccumulator.from_state(measured, max_gap_s))
+            except (ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
                 problem, reason = f'malformed state ({exc})', 'corrupt'
     moved_to = _move_aside(path, reason)
     raise StateFileError(f'fatigue state file {path}: {problem}; moved aside to {moved_to}',
@@ -175,17 +192,18 @@ class Checkpointer:
         since = self._tried_at_s if self._tried_at_s is not None else accumulator.start_time_s
         return time_s - since >= self.interval_s
 
-    def maybe_save(self, accumulator):
+    def maybe_save(self, accumulator, measured=None):
         """Save if ``interval_s`` of stream time has passed since the last save; return whether.
 
-        Before the first save the interval runs from the accumulator's first sample.
+        Before the first save the interval runs from the accumulator's first sample; the
+        measured accumulator, if any, is saved with it (:func:`save_state`).
         """
         if accumulator.last_time_s is None or not self.due(accumulator, accumulator.last_time_s):
             return False
-        self.save(accumulator)
+        self.save(accumulator, measured)
         return True
 
-    def save(self, accumulator):
+    def save(self, accumulator, measured=None):
         """Save now (e.g. on shutdown) and restart the interval; return True.
 
         Raises
@@ -196,7 +214,7 @@ class Checkpointer:
             rather than at every sample.
         """
         self._tried_at_s = accumulator.last_time_s
-        save_state(self.path, accumulator)
+        save_state(self.path, accumulator, measured)
         return True
 
 

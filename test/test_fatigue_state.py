@@ -15,7 +15,7 @@ import fatigue_kill_worker as worker
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import (SCHEMA_VERSION, Checkpointer, StateFileError, StateLock,
-                              StateLocked, load_state, save_state)
+                              StateLocked, load_state, load_states, save_state)
 
 REPO = Path(__file__).resolve().parent.parent
 CURVE = parse_sn_curve('F1:seawater-cp', thickness_m=0.03, design_fatigue_factor=3.0)
@@ -37,6 +37,29 @@ def test_save_and_load_round_trip_exactly(tmp_path):
     assert load_state(path, CURVE).state() == accumulator.state()
     save_state(path, accumulated(400))                                     # replaces it
     assert load_state(path, CURVE).samples == 400
+
+
+def test_the_measured_accumulator_is_saved_beside_the_models(tmp_path):
+    """Both accumulators in one file under one checksum, each restored exactly; a file
+    without the measured part (written before it existed) loads with none."""
+    path = tmp_path / 'fatigue.json'
+    model, measured = accumulated(300, seed=3), accumulated(200, seed=4)
+    save_state(path, model, measured)
+    document = json.loads(path.read_text())
+    assert document['state']['measured'] == measured.state()
+    restored, restored_measured = load_states(path, CURVE)
+    assert restored.state() == model.state()
+    assert restored_measured.state() == measured.state()
+    assert load_state(path, CURVE).state() == model.state()
+    # Tampering with the measured part fails the checksum like any other part.
+    _rewrite(path, lambda d: d['state']['measured']['damage'].__setitem__(0, 0.0))
+    with pytest.raises(StateFileError, match='checksum'):
+        load_states(path, CURVE)
+    # A file of before: the model's state alone.
+    save_state(path, model)
+    assert 'measured' not in json.loads(path.read_text())['state']
+    restored, restored_measured = load_states(path, CURVE)
+    assert restored.state() == model.state() and restored_measured is None
 
 
 def test_missing_file_is_a_first_start(tmp_path):
