@@ -19,7 +19,13 @@ process on the same stream: ``bench/minimal_relay.py``, a minimal rclpy node tha
 republishes each deck sample as the two outputs (what DDS and rclpy cost a node on these
 topics). The machine is shared: the load average before and after is printed with the figures.
 
-    python bench/node_latency.py [--duration 20] [--json]
+With ``--measured`` the stream also carries ``g25/measured/base_strain`` at every deck stamp
+(the model's own strain with the gauges' noise, ``g25_io.measured``) and the first mode is
+identified every second on the last 45 s at one length (from 30 s on; the trial stands at 16 m
+until 50 s): the worker process is busy for most of the stream's second half, the case the
+node's callbacks must not feel.
+
+    python bench/node_latency.py [--duration 20] [--measured] [--json]
 """
 import argparse
 import json
@@ -53,6 +59,8 @@ def run_stream(harness, process, events, ready):
     sent = {}
     cpu0, wall0 = process_cpu_s(process.pid), time.monotonic()
     for topic, stamp_ns, msg in events:
+        if topic not in harness.pubs:
+            continue  # the measured strain, to the monitor only
         delay = wall0 + (stamp_ns - events[0][1]) * 1e-9 - time.monotonic()
         if delay > 0:
             time.sleep(delay)
@@ -75,10 +83,53 @@ def latencies_ms(harness, sent):
     return np.array(out)
 
 
+def with_measured_strain(events):
+    """The events with a measured base-strain sample after each deck sample: the strain of the
+    model's response to the same events (the stream rule, one push per message) over E, with
+    the gauges' noise and drift."""
+    from g25_dynamics import kernel
+    from g25_dynamics.simulator import SimulatorConfig
+    from g25_dynamics.stream import GangwayStream
+    from g25_io import contract, measured
+    from g25_io.params_file import load_params
+    from g25_monitor.nodes import simulator_node
+    from ros_streams import header
+    from geometry_msgs.msg import Vector3, Vector3Stamped
+    params = load_params()
+    convert = {contract.JOINT_COMMANDS.name: (kernel.JOINTS, simulator_node.joint_row),
+               contract.WIND.name: (kernel.WIND, simulator_node.wind_row),
+               contract.DECK_IMU.name: (kernel.DECK, simulator_node.imu_row)}
+    stream = GangwayStream(params, SimulatorConfig(),
+                           {'luff': 0.0, 'slew': 0.0, 'telescope': 16.0})
+    stamps, stress = [], []
+    for topic, stamp, msg in events:
+        kind, row_of = convert[topic]
+        result = stream.push([kind], [stamp], [row_of(msg)])
+        stamps += result.stamp_ns.tolist()
+        stress += result.outputs[:, [3, 4, 6]].tolist()
+    stamps = np.array(stamps, np.int64)
+    stress = np.array(stress)
+    stress[:, 1] = 0.0
+    strain = measured.gauge_reading(stamps, stress, params.material.youngs_modulus_pa,
+                                    measured.StrainGauges(), np.random.default_rng(0))
+    at = dict(zip(stamps.tolist(), strain.tolist()))
+    out = []
+    for event in events:
+        out.append(event)
+        topic, stamp, _ = event
+        if topic == contract.DECK_IMU.name and stamp in at:
+            x, _, z = at[stamp]
+            out.append((contract.MEASURED_BASE_STRAIN.name, stamp, Vector3Stamped(
+                header=header(stamp, contract.BASE_FRAME), vector=Vector3(x=x, y=0.0, z=z))))
+    return out
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=20.0, help='stream length (s)')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
+    parser.add_argument('--measured', action='store_true',
+                        help='also stream measured base strain and track the first mode')
     args = parser.parse_args()
     os.environ.update({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
                        'ROS_DOMAIN_ID': str(random.SystemRandom().randint(1, 100)),
@@ -95,6 +146,8 @@ def main():
     rclpy.init()
     load_before = os.getloadavg()[0]
     events = trial_inputs(5.0, args.duration)
+    if args.measured:
+        events = with_measured_strain(events)
     with tempfile.TemporaryDirectory() as tmp:
         harness = Harness('bench')
         # The baseline: the minimal relay on the same stream.
@@ -119,6 +172,14 @@ def main():
         # The monitor once to fill the caches, then timed.
         parameters = {'initial_telescope_m': 16.0, 'state_path': f'{tmp}/state.json',
                       'log_dir': f'{tmp}/logs'}
+        if args.measured:
+            parameters.update({'mode_tracking_period_s': 1.0, 'mode_tracking_window_s': 45.0,
+                               'mode_tracking_min_s': 30.0})
+            topic = contract.MEASURED_BASE_STRAIN
+            from geometry_msgs.msg import Vector3Stamped
+            from g25_monitor.nodes.common import qos_profile
+            harness.pubs[topic.name] = harness.node.create_publisher(
+                Vector3Stamped, topic.name, qos_profile(topic.qos))
         warm = start_monitor(dict(os.environ), parameters)
         try:
             harness.wait_connected(timeout=120.0)
@@ -139,8 +200,11 @@ def main():
                if s.name == '/simulator_node']
     windows = [w for w in windows if 'deck/imu callback_ms p50' in w]
     total = windows[-1]
+    identifications = [int(w.get('first mode identifications', 0)) for w in windows]
     result = {
         'duration_s': args.duration,
+        'measured': args.measured,
+        'identifications': max(identifications) if args.measured else None,
         'deck_samples_sent': len(sent),
         'base_stress_received': int(lat.size),
         'callback_ms': {

@@ -36,12 +36,18 @@
     wind_sensor_m: 0.0  # [0, 100] distance of the wind sensor from the hinge along the boom, where the spread field is the measured wind (m)
     wind_spread_seed: 0  # [0, 2147483647] seed of the spread field's noise
     wind_spread_latency_s: 20.0  # [5, 120] the spread wind acts this much stamp time late: the field conditioned on the measurement that long after (s)
+    residual_window_s: 60.0  # [1, 3600] the residual between the model's and the measured base strain (g25/measured/base_strain) is taken over this much stamp time (s)
+    mode_tracking_period_s: 60.0  # [1, 86400] the first vertical mode is identified from the measured base strain this often (s, wall time)
+    mode_tracking_window_s: 300.0  # [30, 3600] the first vertical mode is identified from at most the last this much stamp time of measured strain at one gangway length (s)
+    mode_tracking_min_s: 120.0  # [30, 3600] the first vertical mode is identified once the gangway has stood at one length for this much stamp time (s)
+    mode_drift_threshold: 0.05  # [0.001, 0.5] a tracked first vertical mode this much below the model's (relative) is a WARN: a stiffness loss (a loose pin, a crack); it clears above 0.8 of it
     deck_stale_s: 0.5  # [0.01, 3600] deck motion older than this (s, wall time) raises a diagnostics warning
     joint_stale_s: 2.0  # [0.01, 86400] joint commands older than this (s, wall time), or none yet, raise a diagnostics warning
     diagnostics_period_s: 1.0  # [0.1, 60] period of /diagnostics (s, wall time)
     reject_log_period_s: 5.0  # [0, 3600] at most one log line per this many seconds about refused messages (the counters count them all)
 /**/fatigue_node:
   ros__parameters:
+    params_file: ''  # gangway parameter file (schema of config/g25.yaml) whose material.youngs_modulus_pa makes the measured base strain stress; empty: the bundled config/g25.yaml
     state_path: ''  # fatigue state file: resumed at start, saved every checkpoint_interval_s, on shutdown and on ~/save_state; empty: ~/.local/state/g25_monitor/<node's fully qualified name, '/' as '.'>/fatigue_state.json
     checkpoint_interval_s: 10.0  # [0.1, 86400] stamp time between state saves (s); a kill loses at most this much accumulation
     start_new_state: false  # operator acknowledgement: begin a new state when the state file is corrupt, mismatched or was moved aside (the old file is kept)

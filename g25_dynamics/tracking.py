@@ -133,7 +133,8 @@ class SteadyRun:
     The rule of :func:`g25_dynamics.calibration.steady_runs` (what ``g25 calibrate``
     identifies on), applied as the samples come: a sample whose length differs by more than
     ``tolerance_m`` from the run's first, or that comes more than ``max_step_s`` after the
-    previous one, starts a new run. The length is the commanded telescope length (m).
+    previous one, starts a new run. The length is the commanded telescope length (m); the
+    window's is the median of its samples' to 0.01 m, as ``steady_runs`` gives it.
     """
 
     def __init__(self, window_s=300.0, tolerance_m=0.05, max_step_s=1.0):
@@ -142,7 +143,7 @@ class SteadyRun:
         self.max_step_ns = int(round(max_step_s * 1e9))
         self.length_m = None
         """The run's length (its first sample's, m), None before a sample."""
-        self._t, self._x, self._z = [], [], []
+        self._t, self._x, self._z, self._length = [], [], [], []
         self.first_ns = None
         """Stamp of the run's first sample (before any trimming to the window)."""
 
@@ -151,13 +152,15 @@ class SteadyRun:
         if (self.length_m is None or abs(length_m - self.length_m) > self.tolerance_m
                 or stamp_ns - self._t[-1] > self.max_step_ns):
             self.length_m, self.first_ns = float(length_m), stamp_ns
-            self._t, self._x, self._z = [], [], []
+            self._t, self._x, self._z, self._length = [], [], [], []
         self._t.append(stamp_ns)
         self._x.append(strain_x)
         self._z.append(strain_z)
-        if len(self._t) > 4096 and self._t[-1] - self._t[len(self._t) // 4] > self.window_ns:
-            del self._t[:len(self._t) // 4], self._x[:len(self._x) // 4], \
-                self._z[:len(self._z) // 4]
+        self._length.append(length_m)
+        quarter = len(self._t) // 4
+        if len(self._t) > 4096 and self._t[-1] - self._t[quarter] > self.window_ns:
+            for series in (self._t, self._x, self._z, self._length):
+                del series[:quarter]
 
     @property
     def duration_s(self):
@@ -169,11 +172,14 @@ class SteadyRun:
         return self._t[-1] if self._t else None
 
     def window(self):
-        """(stamps ns (n,), strain (n, 2) x and z) of the run's last ``window_s``."""
+        """(stamps ns (n,), strain (n, 2) x and z, length (m)) of the run's last
+        ``window_s`` (None for the length of an empty run)."""
+        if not self._t:
+            return np.zeros(0, np.int64), np.zeros((0, 2)), None
         t = np.array(self._t, np.int64)
-        keep = t >= t[-1] - self.window_ns if t.size else np.zeros(0, bool)
-        return t[keep], np.column_stack([self._x, self._z])[keep] if t.size else \
-            np.zeros((0, 2))
+        keep = t >= t[-1] - self.window_ns
+        length = round(float(np.median(np.array(self._length)[keep])), 2)
+        return t[keep], np.column_stack([self._x, self._z])[keep], length
 
 
 TrackedMode = namedtuple('TrackedMode', ['start_ns', 'end_ns', 'length_m', 'f_hz', 'f_std_hz',

@@ -47,11 +47,13 @@ def wind_msg(stamp_ns, velocity):
 _ORDER = {contract.JOINT_COMMANDS.name: 0, contract.WIND.name: 1, contract.DECK_IMU.name: 2}
 
 
-def trial_inputs(start_s, duration_s, seed=0):
+def trial_inputs(start_s, duration_s, seed=0, spec=None):
     """``duration_s`` of a synthetic sea trial (``g25_io.seatrial``) from ``start_s`` as
     ``[(topic, stamp_ns, msg)]`` in stamp order; at equal stamps joint commands and wind come
-    before deck motion. The joints begin the transfer procedure at 5 s."""
-    spec = seatrial.TrialSpec(duration_s=max(start_s + duration_s, 121.0), seed=seed)
+    before deck motion. The joints begin the transfer procedure at 5 s. ``spec``: the trial
+    (a ``seatrial.TrialSpec``; default the default one of ``seed``, at least 121 s long)."""
+    if spec is None:
+        spec = seatrial.TrialSpec(duration_s=max(start_s + duration_s, 121.0), seed=seed)
     trial = seatrial.sample_trial(spec)
     stamp = lambda t: spec.start_ns + int(round(t * 1e9))  # noqa: E731
     events = [(contract.DECK_IMU.name, stamp(t), imu_msg(stamp(t), a, w, q)) for t, a, w, q in

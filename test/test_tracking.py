@@ -65,7 +65,8 @@ def test_the_newest_run_at_one_length():
         run.add(t, float(k), -float(k), 16.0 if k < 1000 else 20.0 + 0.01 * (k % 3))
     assert run.length_m == 20.0
     assert run.duration_s == pytest.approx(2.995)  # since the stop
-    stamps, strain = run.window()
+    stamps, strain, length = run.window()
+    assert length == 20.01  # the median, to 0.01 m
     assert stamps[0] == T0 + 2400 * STEP + 2 * 10**9 and strain[0, 0] == 2400.0
     assert strain.shape == (600, 2) and np.all(strain[:, 1] == -strain[:, 0])
 
@@ -74,7 +75,7 @@ def test_the_window_is_the_last_window_s():
     run = tracking.SteadyRun(window_s=10.0)
     for k in range(20000):  # 100 s
         run.add(T0 + k * STEP, 0.0, 0.0, 24.0)
-    stamps, _ = run.window()
+    stamps, _, _ = run.window()
     assert run.duration_s == pytest.approx(99.995)
     assert (stamps[-1] - stamps[0]) * 1e-9 == pytest.approx(10.0)
 

@@ -33,6 +33,12 @@ an operator acts: put a good state file back at ``state_path`` and restart, or r
 is missing but a moved-aside one lies beside it, so a second restart cannot reset the damage
 silently either. The MCAP log goes on meanwhile: it holds the base stress to recompute from.
 
+Measured response: with ``g25/measured/base_strain`` present, its strain times E (the gangway
+parameter file's ``material.youngs_modulus_pa``) is counted by a second accumulator at the same
+hot spots, admitted by the same input rule, and saved in the same state file: its damage is
+reported beside the model's in ``/diagnostics`` and ``~/describe_state``, never in the
+published damage and remaining life, which stay the model's.
+
 The log: with ``log_enabled``, a :class:`g25_monitor.nodes.recorder.Recorder` records every
 contract topic, inputs and outputs, into a rosbag2 MCAP bag under ``log_dir`` (the ``log_*``
 parameters below are its settings).
@@ -55,16 +61,14 @@ from std_srvs.srv import Trigger
 from g25_dynamics import inputs, kernel
 from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_fatigue.state import Checkpointer, StateFileError, StateLock, StateLocked, load_state
+from g25_fatigue.state import Checkpointer, StateFileError, StateLock, StateLocked, load_states
 from g25_io import contract
+from g25_io.params_file import load_params
 from g25_monitor.nodes.common import (InputStats, LogThrottle, declare_parameters, diagnostics,
-                                     qos_profile, run, stamp_ns)
+                                     qos_overridable, qos_profile, run, stamp_ns)
 from g25_monitor.nodes.recorder import Recorder
 from g25_monitor.nodes.sample_gaps import SampleGaps
 
-STRESS_KIND = np.array([inputs.STRESS])
-NO_JOINTS = np.zeros(3)
-"""Arguments of :func:`g25_dynamics.inputs.admit` for one base-stress sample."""
 BATCH_SAMPLES = 50
 """Base-stress samples buffered before they are pushed (0.25 s at 200 Hz)."""
 STATE_ROOT = Path('~/.local/state/g25_monitor')
@@ -75,6 +79,9 @@ left behind unnoticed by a node that now looks elsewhere."""
 LIFE_BASIS = 'damage rate over covered_s (gaps excluded)'
 
 PARAMETERS = {
+    'params_file': ('', 'gangway parameter file (schema of config/g25.yaml) whose '
+                    'material.youngs_modulus_pa makes the measured base strain stress; empty: '
+                    'the bundled config/g25.yaml', None),
     'state_path': ('', "fatigue state file: resumed at start, saved every "
                    "checkpoint_interval_s, on shutdown and on ~/save_state; empty: "
                    "~/.local/state/g25_monitor/<node's fully qualified name, '/' as '.'>/"
@@ -125,23 +132,14 @@ RUNTIME_PARAMETERS = frozenset({'publish_period_s', 'diagnostics_period_s', 'bas
 """Parameters that take effect at once when set while the node runs; the others are read-only."""
 
 
-def admit_stress(stamp, row, last_ns, latest):
-    """The contract's input rule on one base-stress sample (int ns, a ``kernel.ROW`` row; the
-    latest stamp allowed, int ns as a (1,) array, or None for no clock): (code, column), as
-    :func:`g25_dynamics.inputs.admit` gives them, ``last_ns`` moved on if admitted."""
-    codes, columns = np.zeros(1, np.int64), np.zeros(1, np.int64)
-    inputs.admit(STRESS_KIND, np.array([stamp]), row[None], last_ns, NO_JOINTS, NO_JOINTS,
-                 codes, columns, latest)
-    return codes[0], columns[0]
-
-
 def warm_up(curve):
     """Admit a sample and count a few on state of their own: the first call of each compiled
     function (the input rule, for each type its clock argument takes; rainflow, Miner sum)
     compiles it or loads it from numba's cache, which on the first start after an install
     takes seconds that no live sample should wait (2.1 s for the rule alone)."""
-    for latest in (np.array([2]), None):
-        admit_stress(1, np.zeros(kernel.ROW), inputs.last_stamps(), latest)
+    for kind in (inputs.STRESS, inputs.MEASURED_STRAIN):
+        for latest in (2, None):
+            inputs.admit_one(kind, 1, np.zeros(kernel.ROW), inputs.last_stamps(), latest)
     accumulator = MinerAccumulator(curve)
     t = np.arange(8) * 0.005
     accumulator.push(t, 1e7 * np.sin(t * 400), 1e7 * np.cos(t * 400))
@@ -159,10 +157,14 @@ class FatiguePipeline:
         Saves the state every ``interval_s`` of stamp time.
     logger : rclpy logger
         Where a failed save and the first save after it are logged.
+    measured : g25_fatigue.miner.MinerAccumulator or None
+        The measured response's accumulator (restored, or None until its first sample):
+        saved with every checkpoint, never mixed with the model's.
     """
 
-    def __init__(self, accumulator, checkpointer, logger):
+    def __init__(self, accumulator, checkpointer, logger, measured=None):
         self.accumulator = accumulator
+        self.measured = measured
         self.checkpointer = checkpointer
         self.logger = logger
         self.save_error = None
@@ -174,6 +176,15 @@ class FatiguePipeline:
         self.accumulator.push(np.asarray(stamps_s), np.asarray(sigma_x_pa),
                               np.asarray(sigma_z_pa))
         return self._saved(self.checkpointer.maybe_save)
+
+    def measured_stress(self, stamps_s, sigma_x_pa, sigma_z_pa):
+        """Accumulate a chunk of measured stress samples (s, Pa: strain times E) in the
+        measured accumulator, made with the model's curve, gate and gap rule at the first."""
+        if self.measured is None:
+            a = self.accumulator
+            self.measured = MinerAccumulator(a.curve, a.hysteresis_pa, a.max_gap_s)
+        self.measured.push(np.asarray(stamps_s), np.asarray(sigma_x_pa),
+                           np.asarray(sigma_z_pa))
 
     @property
     def damage(self):
@@ -195,7 +206,7 @@ class FatiguePipeline:
         must go on, and the next checkpoint tries again."""
         path = self.checkpointer.path
         try:
-            saved = save(self.accumulator)
+            saved = save(self.accumulator, self.measured)
         except OSError as exc:
             code = errno.errorcode.get(exc.errno, str(exc.errno))
             error = (f'checkpoint failed, {code} ({exc.strerror}), writing {path}: the last good '
@@ -210,6 +221,17 @@ class FatiguePipeline:
         return saved
 
 
+def measured_ratios(measured, model):
+    """(measured / model governing damage, measured / model damage rate over each one's
+    covered time); None where the model's is 0. The rate ratio compares like with like when
+    the two cover different stamp time (the gauges came later, or had gaps)."""
+    damage = (measured.governing_damage / model.governing_damage
+              if model.governing_damage > 0 else None)
+    rate = (measured.damage_rate_per_s / model.damage_rate_per_s
+            if model.damage_rate_per_s > 0 else None)
+    return damage, rate
+
+
 class FatigueNode(Node):
     """Accumulates fatigue damage from the base stress and writes the MCAP log."""
 
@@ -217,6 +239,7 @@ class FatigueNode(Node):
         super().__init__('fatigue_node', **kwargs)
         p = declare_parameters(self, PARAMETERS, dynamic=RUNTIME_PARAMETERS)
         self.p = p
+        self.youngs_modulus_pa = load_params(p['params_file'] or None).material.youngs_modulus_pa
         self.curve = parse_sn_curve(
             p['sn_curve'], thickness_m=p['thickness_m'],
             stress_concentration_factor=p['stress_concentration_factor'],
@@ -237,9 +260,17 @@ class FatigueNode(Node):
             # stamp to within 0.2 us at today's epoch; 1 us is no 200 Hz sample).
             self.last_ns[inputs.STRESS] = int(round(
                 self.fatigue.accumulator.last_time_s * 1e9)) + 1000
-        """Last accepted base-stress stamp (int ns), as the input rule keeps it."""
+        """Last accepted base-stress and measured-strain stamps (int ns), as the input rule
+        keeps them."""
+        measured = self.fatigue.measured if self.fatigue is not None else None
+        if measured is not None and measured.last_time_s is not None:
+            self.last_ns[inputs.MEASURED_STRAIN] = int(round(measured.last_time_s * 1e9)) + 1000
         self.pending = []
-        """Base-stress samples ``(stamp_s, sigma_x_pa, sigma_z_pa, stamp)`` not yet pushed."""
+        """Base-stress samples ``(stamp_s, sigma_x_pa, sigma_z_pa)`` not yet pushed."""
+        self.measured_pending = []
+        """Measured samples ``(stamp_s, strain_x E, strain_z E)`` not yet pushed."""
+        self.measured_stats = InputStats()
+        self.measured_gaps = SampleGaps()
         self.ignored = 0
         self.stress_gaps = SampleGaps()
         self._dropped_reported = 0
@@ -258,6 +289,10 @@ class FatigueNode(Node):
         self.stress_sub = self.create_subscription(
             Vector3Stamped, contract.BASE_STRESS.name, self.on_base_stress,
             qos_profile(contract.BASE_STRESS.qos))
+        self.measured_sub = self.create_subscription(
+            Vector3Stamped, contract.MEASURED_BASE_STRAIN.name, self.on_measured_strain,
+            qos_profile(contract.MEASURED_BASE_STRAIN.qos),
+            qos_overriding_options=qos_overridable())
         self.create_service(Trigger, '~/save_state', self.on_save_state)
         self.create_service(Trigger, '~/describe_state', self.on_describe_state)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -293,7 +328,7 @@ class FatigueNode(Node):
         path, log = self.state_path, self.get_logger()
         checkpointer = Checkpointer(path, self.p['checkpoint_interval_s'])
         try:
-            accumulator = load_state(path, self.curve, self.p['max_gap_s'])
+            accumulator, measured = load_states(path, self.curve, self.p['max_gap_s'])
         except FileNotFoundError:
             aside = sorted(path.parent.glob(path.name + '.corrupt-*')) + \
                 sorted(path.parent.glob(path.name + '.mismatch-*'))
@@ -326,8 +361,10 @@ class FatigueNode(Node):
             log.error(f'{exc}; start_new_state: beginning a new fatigue state in {path}')
         else:
             log.info(f'resumed fatigue state from {path}: D = {accumulator.governing_damage:.6g}'
-                     f' after {accumulator.samples} samples')
-            return FatiguePipeline(accumulator, checkpointer, log)
+                     f' after {accumulator.samples} samples' + (
+                         '' if measured is None else f'; measured D = '
+                         f'{measured.governing_damage:.6g} after {measured.samples} samples'))
+            return FatiguePipeline(accumulator, checkpointer, log, measured)
         return FatiguePipeline(MinerAccumulator(self.curve, self.p['hysteresis_pa'],
                                                 self.p['max_gap_s']), checkpointer, log)
 
@@ -361,9 +398,9 @@ class FatigueNode(Node):
         row[0], row[1] = msg.vector.x, msg.vector.z
         # ROS time 0 is no clock yet (sim time before the first /clock): no future check.
         clock = self.get_clock().now().nanoseconds
-        latest = np.array([clock + int(self.p['max_future_s'] * 1e9)]) if clock else None
+        latest = clock + int(self.p['max_future_s'] * 1e9) if clock else None
         previous = int(self.last_ns[inputs.STRESS])
-        code, column = admit_stress(stamp, row, self.last_ns, latest)
+        code, column = inputs.admit_one(inputs.STRESS, stamp, row, self.last_ns, latest)
         if code:
             exc = inputs.refusal(inputs.STRESS, row, code, column, stamp,
                                  self.last_ns[inputs.STRESS])
@@ -381,8 +418,55 @@ class FatigueNode(Node):
                 or self.fatigue.checkpointer.due(self.fatigue.accumulator, stamp_s)):
             self.accumulate()
 
+    def on_measured_strain(self, msg):
+        try:
+            self._measured_strain(msg)
+        except Exception as exc:  # noqa: BLE001 (no exception ends the node)
+            self.errors += 1
+            self.last_error = f'{type(exc).__name__}: {exc}'
+            self.throttle.log('error', 'error', f'measured strain sample: {self.last_error}',
+                              1.0)
+
+    def _measured_strain(self, msg):
+        """A measured base-strain sample: the input rule (its stress, strain times E, within
+        the base-stress bound), then buffered as stress for the measured accumulator."""
+        stats = self.measured_stats
+        stats.received += 1
+        stats.window += 1
+        stats.last_receipt = time.monotonic()
+        if self.fatigue is None:
+            self.ignored += 1
+            return
+        stamp = stamp_ns(msg.header.stamp)
+        row = inputs.strain_row(msg.vector.x, msg.vector.z, self.youngs_modulus_pa)
+        clock = self.get_clock().now().nanoseconds
+        latest = clock + int(self.p['max_future_s'] * 1e9) if clock else None
+        kind = inputs.MEASURED_STRAIN
+        previous = int(self.last_ns[kind])
+        code, column = inputs.admit_one(kind, stamp, row, self.last_ns, latest)
+        if code:
+            exc = inputs.refusal(kind, row, code, column, stamp, self.last_ns[kind])
+            stats.rejected[exc.reason] += 1
+            stats.window_rejected += 1
+            self.throttle.log('refused measured', 'warning', f'refused a measured strain '
+                              f'sample ({exc.reason}): {exc}', self.p['reject_log_period_s'])
+            return
+        stats.last_stamp = msg.header.stamp
+        self.measured_gaps.add(stamp, not 0 < stamp - previous <= self.p['max_gap_s'] * 1e9)
+        E = self.youngs_modulus_pa
+        self.measured_pending.append((stamp * 1e-9, row[0] * E, row[1] * E))
+        if len(self.measured_pending) >= BATCH_SAMPLES:
+            self._accumulate_measured()
+
+    def _accumulate_measured(self):
+        if self.fatigue is not None and self.measured_pending:
+            pending, self.measured_pending = self.measured_pending, []
+            self.fatigue.measured_stress(*zip(*pending))
+
     def accumulate(self):
-        """Push the buffered base-stress samples (see the module docstring)."""
+        """Push the buffered base-stress samples (see the module docstring), the measured
+        ones first: a checkpoint the model's make due saves both."""
+        self._accumulate_measured()
         if self.fatigue is None or not self.pending:
             return
         pending, self.pending = self.pending, []
@@ -424,8 +508,27 @@ class FatigueNode(Node):
             # JSON has no infinity: null while no damage has accrued.
             'remaining_life_years': life if np.isfinite(life) else None,
             'remaining_life_basis': LIFE_BASIS,
+            'measured': self._measured_summary(),
         }, allow_nan=False)
         return response
+
+    def _measured_summary(self):
+        """The measured response's figures for ``~/describe_state`` (None before its first
+        sample), beside the model's: its own accumulator, never mixed."""
+        m, a = self.fatigue.measured, self.fatigue.accumulator
+        if m is None:
+            return None
+        life = m.remaining_life_years
+        ratio, rate_ratio = measured_ratios(m, a)
+        return {'damage': dict(zip(HOT_SPOTS, m.damage.tolist())),
+                'residue_damage': dict(zip(HOT_SPOTS, m.residue_damage.tolist())),
+                'governing_hot_spot': HOT_SPOTS[m.governing_hot_spot],
+                'samples': m.samples, 'first_stamp_s': m.start_time_s,
+                'last_stamp_s': m.last_time_s, 'covered_s': m.covered_s, 'gap_s': m.gap_s,
+                'gap_count': m.gap_count,
+                'remaining_life_years': life if np.isfinite(life) else None,
+                'damage_ratio': ratio, 'damage_rate_ratio': rate_ratio,
+                'youngs_modulus_pa': self.youngs_modulus_pa}
 
     def publish_life(self):
         if self.fatigue is None:
@@ -456,6 +559,9 @@ class FatigueNode(Node):
             problems.append(f'base stress stale ({now - self.stats.last_receipt:.1f} s)')
         if self.stats.window_rejected:
             problems.append(f'{self.stats.window_rejected} samples refused')
+        if self.measured_stats.window_rejected:
+            problems.append(f'{self.measured_stats.window_rejected} measured strain samples '
+                            'refused')
         dropped = self.stress_gaps.dropped
         if dropped > self._dropped_reported:
             where = ('deck samples its simulator did not get' if self.stress_sub is None
@@ -472,6 +578,11 @@ class FatigueNode(Node):
         if problems and level == DiagnosticStatus.OK:
             level = DiagnosticStatus.WARN
         values = self.stats.values(contract.BASE_STRESS.name, window, now)
+        measured_topic = contract.MEASURED_BASE_STRAIN.name
+        values += self.measured_stats.values(measured_topic, window, now)
+        values += [(f'{measured_topic} publishers matched',
+                    str(self.measured_sub.get_publisher_count())),
+                   (f'{measured_topic} inferred dropped', str(self.measured_gaps.dropped))]
         values += [(f'{contract.BASE_STRESS.name} publishers matched',
                     'in process' if self.stress_sub is None
                     else str(self.stress_sub.get_publisher_count())),
@@ -502,6 +613,25 @@ class FatigueNode(Node):
             values.append(('remaining operational cycles',
                            repr(a.remaining_cycles(per_cycle)) if per_cycle > 0
                            else 'not configured (damage_per_operational_cycle)'))
+            m = self.fatigue.measured
+            if m is not None:
+                ratio, rate_ratio = measured_ratios(m, a)
+                values += [('measured_damage', repr(m.governing_damage)),
+                           ('measured governing hot spot', HOT_SPOTS[m.governing_hot_spot]),
+                           ('measured_damage_rate_per_year',
+                            repr(m.damage_rate_per_s * SECONDS_PER_YEAR)),
+                           ('measured_remaining_life_years', repr(m.remaining_life_years)),
+                           ('measured_samples', str(m.samples)),
+                           ('measured_covered_s', repr(m.covered_s)),
+                           ('measured_gap_s', repr(m.gap_s)),
+                           ('measured_gap_count', str(m.gap_count)),
+                           ('measured_damage_ratio', 'n/a (no model damage yet)'
+                            if ratio is None else repr(ratio)),
+                           ('measured_damage_rate_ratio', 'n/a (no model damage yet)'
+                            if rate_ratio is None else repr(rate_ratio)),
+                           ('measured youngs_modulus_pa', repr(self.youngs_modulus_pa))]
+                values += [(f'measured hot spot {name} damage', repr(float(d)))
+                           for name, d in zip(HOT_SPOTS, m.damage)]
         if self.log is not None:
             values += [('log bag', str(self.log.bag_dir)),
                        ('log files', str(len(self.log.files)))]

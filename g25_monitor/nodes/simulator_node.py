@@ -5,7 +5,14 @@ Subscribes ``deck/imu``, ``gangway/joint_commands`` and ``wind``; for every deck
 sample's stamp. What happens to each message is the stream rule,
 :class:`g25_dynamics.stream.GangwayStream`, the code the offline replay runs; this node only
 turns messages into input rows, publishes and reports.
+
+With ``g25/measured/base_strain`` present it also reports, in ``/diagnostics``, the residual
+between the model's base strain (its base stress over E) and the measured one, and the first
+vertical mode identified from the measured strain every ``mode_tracking_period_s`` in a
+process beside the node, with its drift from the model's (:mod:`g25_dynamics.tracking`); a
+drift below -``mode_drift_threshold`` is a WARN. The measured strain changes no output.
 """
+import bisect
 import dataclasses
 import math
 import time
@@ -18,7 +25,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
-from g25_dynamics import envelope, inputs, kernel
+from g25_dynamics import envelope, inputs, kernel, tracking
 from g25_dynamics.inputs import joint_ranges
 from g25_dynamics.simulator import Response, SimulatorConfig
 from g25_dynamics.stream import GangwayStream
@@ -26,8 +33,9 @@ from g25_dynamics.transitions import prepare_transitions
 from g25_io import contract
 from g25_io.params_file import load_params
 from g25_monitor.nodes.common import (InputStats, LogThrottle, declare_parameters, diagnostics,
-                                     qos_profile, qos_overridable, run, stamp_ns)
+                                     fatal, qos_profile, qos_overridable, run, stamp_ns)
 from g25_monitor.nodes.sample_gaps import SampleGaps
+from g25_monitor.nodes.worker import Worker
 
 CALLBACK_BINS_MS = np.geomspace(1e-3, 1e4, 281)
 """Edges of the deck callback time histogram since start (ms): 1 us to 10 s, 4 % per bin."""
@@ -107,6 +115,20 @@ PARAMETERS = {
     'wind_spread_latency_s': (FROM_CONFIG, 'the spread wind acts this much stamp time late: '
                               'the field conditioned on the measurement that long after (s)',
                               (5.0, 120.0)),
+    'residual_window_s': (60.0, 'the residual between the model\'s and the measured base '
+                          'strain (g25/measured/base_strain) is taken over this much stamp '
+                          'time (s)', (1.0, 3600.0)),
+    'mode_tracking_period_s': (60.0, 'the first vertical mode is identified from the measured '
+                               'base strain this often (s, wall time)', (1.0, 86400.0)),
+    'mode_tracking_window_s': (300.0, 'the first vertical mode is identified from at most the '
+                               'last this much stamp time of measured strain at one gangway '
+                               'length (s)', (30.0, 3600.0)),
+    'mode_tracking_min_s': (120.0, 'the first vertical mode is identified once the gangway '
+                            'has stood at one length for this much stamp time (s)',
+                            (30.0, 3600.0)),
+    'mode_drift_threshold': (0.05, 'a tracked first vertical mode this much below the model\'s '
+                             '(relative) is a WARN: a stiffness loss (a loose pin, a crack); it '
+                             'clears above 0.8 of it', (0.001, 0.5)),
     'deck_stale_s': (0.5, 'deck motion older than this (s, wall time) raises a diagnostics '
                      'warning', (0.01, 3600.0)),
     'joint_stale_s': (2.0, 'joint commands older than this (s, wall time), or none yet, raise '
@@ -182,6 +204,11 @@ class SimulatorNode(Node):
         params = load_params(p['params_file'] or None)
         p.update(declare_parameters(self, declared_table(params), dynamic=RUNTIME_PARAMETERS))
         self.p = p
+        if p['mode_tracking_min_s'] > p['mode_tracking_window_s']:
+            fatal(self, f"parameter 'mode_tracking_min_s' of {self.get_fully_qualified_name()}: "
+                  f"{p['mode_tracking_min_s']!r} is longer than mode_tracking_window_s "
+                  f"({p['mode_tracking_window_s']!r})")
+        self.params = params
         config = SimulatorConfig(**{field: p[name] for name, field in CONFIG_FIELDS.items()})
         rate = p['output_rate_hz']
         self.output_period_ns = int(round(1e9 / rate)) if rate > 0 else 0
@@ -248,9 +275,38 @@ class SimulatorNode(Node):
                 Imu, contract.DECK_IMU.name, self.on_imu, qos_profile(contract.DECK_IMU.qos),
                 qos_overriding_options=qos_overridable()),
         }
+        self._init_measured(params)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics, clock=steady)
         self.create_timer(0.1, self.flush_if_quiet, clock=steady)
+        self.create_timer(p['mode_tracking_period_s'], self.track_mode, clock=steady)
+
+    def _init_measured(self, params):
+        """The measured response's input and what is reported of it (nothing is computed
+        before its first sample)."""
+        p = self.p
+        topic = contract.MEASURED_BASE_STRAIN
+        self.youngs_modulus_pa = params.material.youngs_modulus_pa
+        self.measured_stats = InputStats()
+        self.measured_last_ns = inputs.last_stamps()
+        self.measured_seen = False
+        """A measured sample has been admitted: from then on the model's strain is kept."""
+        self.residual = tracking.StrainResidual(p['residual_window_s'], p['max_gap_s'])
+        self.steady_run = tracking.SteadyRun(p['mode_tracking_window_s'])
+        self.drift_alarm = tracking.DriftAlarm(p['mode_drift_threshold'])
+        self.worker = Worker()
+        self.tracked = None
+        """The last :data:`tracking.TrackedMode` (found or not)."""
+        self.tracked_found = None
+        """The last one that found the mode."""
+        self.identifications = 0
+        self.tracking_error = None
+        self._tracked_until_ns = None
+        self._telescope = ([], [])
+        """Stamps (ns) and lengths (m) of the accepted telescope commands (the last 10 s)."""
+        self.measured_sub = self.create_subscription(
+            Vector3Stamped, topic.name, self.on_measured_strain, qos_profile(topic.qos),
+            qos_overriding_options=qos_overridable())
 
     def _push(self, topic, kind, msg, row_of):
         """Count a message and push it through the stream rule; the push's result, or None
@@ -279,6 +335,8 @@ class SimulatorNode(Node):
             return
         stats.last_stamp = msg.header.stamp
         self.late[topic] += int(result.late[0])
+        if kind == kernel.JOINTS and int(row[kernel.JOINT_GIVEN]) & 4:  # telescope position
+            self._keep_telescope(stamp, float(row[2]))
         if kind == kernel.DECK:
             self.deck_gaps.add(stamp, not 0 < stamp - previous <= self.stream.max_gap_ns)
             self.outside[:2] += envelope.inputs_outside(row, self.gravity)[0]
@@ -286,6 +344,10 @@ class SimulatorNode(Node):
 
     def _publish(self, result):
         """Publish the outputs of the deck samples a push applied, each with its stamp."""
+        if self.measured_seen and len(result.stamp_ns):
+            strain = result.outputs[:, [3, 6]] / self.youngs_modulus_pa
+            if np.isfinite(strain).all():  # else withheld below, and never compared
+                self.residual.add_model(result.stamp_ns, strain)
         for stamp, row in zip(result.stamp_ns.tolist(), result.outputs):
             if not np.isfinite(row).all():
                 raise FloatingPointError(f'outputs at stamp {stamp} ns are not finite: withheld')
@@ -355,6 +417,155 @@ class SimulatorNode(Node):
         except Exception as exc:  # noqa: BLE001
             self._failed(contract.WIND.name, exc)
 
+    def on_measured_strain(self, msg):
+        try:
+            self._measured(msg)
+        except Exception as exc:  # noqa: BLE001
+            self._failed(contract.MEASURED_BASE_STRAIN.name, exc)
+
+    def _measured(self, msg):
+        """A measured base-strain sample: the contract's input rule (its strain times E
+        within the base-stress bound), then kept for the residual and the mode tracking."""
+        topic = contract.MEASURED_BASE_STRAIN.name
+        stats = self.measured_stats
+        stats.received += 1
+        stats.window += 1
+        stats.last_receipt = self._steady()
+        if stats.first_receipt is None:
+            stats.first_receipt = stats.last_receipt
+        stamp = stamp_ns(msg.header.stamp)
+        row = inputs.strain_row(msg.vector.x, msg.vector.z, self.youngs_modulus_pa)
+        clock = self.get_clock().now().nanoseconds
+        latest = clock + int(self.p['max_future_s'] * 1e9) if clock else None
+        kind = inputs.MEASURED_STRAIN
+        code, column = inputs.admit_one(kind, stamp, row, self.measured_last_ns, latest)
+        if code:
+            exc = inputs.refusal(kind, row, code, column, stamp, self.measured_last_ns[kind])
+            stats.rejected[exc.reason] += 1
+            stats.window_rejected += 1
+            self.throttle.log(topic, 'warning', f'refused a message on {topic} '
+                              f'({exc.reason}): {exc}', self.p['reject_log_period_s'])
+            return
+        stats.last_stamp = msg.header.stamp
+        self.measured_seen = True
+        self.residual.add_measured(stamp, row[0], row[1])
+        self.steady_run.add(stamp, row[0], row[1], self._length_at(stamp))
+
+    def _keep_telescope(self, stamp, length_m):
+        stamps, lengths = self._telescope
+        stamps.append(stamp)
+        lengths.append(length_m)
+        if len(stamps) > 400 and stamps[-1] - stamps[0] > 10_000_000_000:
+            del stamps[:200], lengths[:200]
+
+    def _length_at(self, stamp):
+        """The commanded telescope length (m) at a stamp: the last accepted command stamped
+        at or before it (the initial length before any)."""
+        stamps, lengths = self._telescope
+        k = bisect.bisect_right(stamps, stamp)
+        return lengths[k - 1] if k else (lengths[0] if lengths else
+                                         self.p['initial_telescope_m'])
+
+    def track_mode(self):
+        """Every ``mode_tracking_period_s``: take the last identification's outcome and,
+        once the gangway has stood at one length for ``mode_tracking_min_s`` with samples
+        not yet identified, send the run's last ``mode_tracking_window_s`` to the worker."""
+        try:
+            self._collect_tracking()
+            run = self.steady_run
+            if (self.worker.busy or run.duration_s < self.p['mode_tracking_min_s']
+                    or run.last_ns == self._tracked_until_ns):
+                return
+            stamps, strain, length = run.window()
+            self._tracked_until_ns = run.last_ns
+            self.worker.submit(tracking.track_first_mode, self.params, stamps, strain, length)
+        except Exception as exc:  # noqa: BLE001
+            self._failed('mode tracking', exc)
+
+    def _collect_tracking(self):
+        outcome = self.worker.poll()
+        if outcome is None:
+            return
+        ok, value = outcome
+        if not ok:
+            self.tracking_error = value
+            self.throttle.log('tracking', 'error', f'first-mode identification failed: '
+                              f'{value}', self.p['reject_log_period_s'])
+            return
+        self.tracking_error = None
+        self.identifications += 1
+        self.tracked = value
+        if value.f_hz is not None:
+            self.tracked_found = value
+        was = self.drift_alarm.active
+        if self.drift_alarm.update(value.drift) != was:
+            level = 'warning' if self.drift_alarm.active else 'info'
+            getattr(self.get_logger(), level)(self._drift_text(self.tracked_found))
+
+    def _drift_text(self, t):
+        """What the last tracked mode says of the drift, as a sentence."""
+        threshold = self.drift_alarm.threshold
+        where = (f'first vertical mode {t.f_hz:.4g} Hz (std {t.f_std_hz:.2g}) at '
+                 f'{t.length_m:.2f} m is {abs(t.drift) * 100:.1f} % '
+                 f'{"below" if t.drift < 0 else "above"} the model\'s {t.model_f_hz:.4g} Hz')
+        if self.drift_alarm.active:
+            return (f'{where}, beyond the {threshold * 100:g} % threshold: a stiffness loss '
+                    '(a loose pin, a crack)?')
+        return f'{where}: within {threshold * 100 * self.drift_alarm.clear_fraction:g} %'
+
+    def _measured_values(self, problems):
+        """The residual and the tracked first mode as ``/diagnostics`` values (none before a
+        measured sample); the drift warning and a failed identification into ``problems``."""
+        if not self.measured_seen:
+            return []
+        self._collect_tracking()
+        self.residual.update()
+        r = self.residual.summary()
+        values = [('residual samples matched', str(self.residual.matched)),
+                  ('residual samples unmatched', str(self.residual.unmatched))]
+        if r is not None:
+            values += [('residual window samples', str(r.samples)),
+                       ('residual window span_s', f'{r.span_s:.3f}')]
+            for i, c in enumerate('xz'):
+                values += [(f'residual_strain_{c}_rms', f'{r.residual_rms[i]:.6g}'),
+                           (f'residual_strain_{c}_mean', f'{r.residual_mean[i]:.6g}'),
+                           (f'measured_strain_{c}_rms', f'{r.measured_rms[i]:.6g}'),
+                           (f'measured_strain_{c}_mean', f'{r.measured_mean[i]:.6g}'),
+                           (f'residual_ratio_{c}', 'n/a (measured strain constant)'
+                            if not np.isfinite(r.ratio[i]) else f'{r.ratio[i]:.6g}')]
+        run = self.steady_run
+        values += [('first mode steady length_m', f'{run.length_m:.3f}'),
+                   ('first mode steady s', f'{run.duration_s:.1f}'),
+                   ('first mode identifications', str(self.identifications)),
+                   ('first mode identifying', str(self.worker.busy).lower()),
+                   ('mode_drift_threshold', f'{self.drift_alarm.threshold:g}'),
+                   ('first mode drift warning', str(self.drift_alarm.active).lower())]
+        t = self.tracked
+        if t is not None:
+            values += [('first mode last record_s', f'{(t.end_ns - t.start_ns) * 1e-9:.1f}'),
+                       ('first mode last stamp_s', f'{t.end_ns * 1e-9:.3f}'),
+                       ('first mode last length_m', f'{t.length_m:.3f}'),
+                       ('first mode last note', t.note or 'found')]
+        t = self.tracked_found
+        if t is not None:
+            std = 'n/a' if not np.isfinite(t.f_std_hz) else f'{t.f_std_hz:.4g}'
+            values += [('first_mode_f_hz', f'{t.f_hz:.6g}'), ('first_mode_f_std_hz', std),
+                       ('first_mode_zeta', f'{t.zeta:.4g}'),
+                       ('first_mode_model_f_hz', f'{t.model_f_hz:.6g}'),
+                       ('first_mode_drift', f'{t.drift:.6g}'),
+                       ('first_mode_length_m', f'{t.length_m:.3f}'),
+                       ('first_mode_stamp_s', f'{t.end_ns * 1e-9:.3f}')]
+            if self.drift_alarm.active:
+                problems.append(self._drift_text(t))
+        if self.tracking_error:
+            values.append(('first mode last error', self.tracking_error))
+            problems.append(f'first-mode identification failed: {self.tracking_error}')
+        return values
+
+    def shutdown(self):
+        """End the identification worker (at the end of the spin)."""
+        self.worker.close()
+
     def on_imu(self, msg):
         start = time.perf_counter()
         try:
@@ -380,7 +591,8 @@ class SimulatorNode(Node):
         elif now - joints.last_receipt > self.p['joint_stale_s']:
             problems.append(f'joint commands stale ({now - joints.last_receipt:.1f} s): '
                             'holding the last command')
-        rejected = sum(s.window_rejected for s in self.stats.values())
+        rejected = sum(s.window_rejected for s in self.stats.values()) + \
+            self.measured_stats.window_rejected
         if rejected:
             problems.append(f'{rejected} messages refused')
         if self.window_errors:
@@ -391,6 +603,11 @@ class SimulatorNode(Node):
                             'samples (outputs differ from the replay); reorder window now '
                             f'{self.stream.window_ns * 1e-9:.2f} s')
         self._late_reported = late
+        try:
+            measured = self._measured_values(problems)
+        except Exception as exc:  # noqa: BLE001 (the rest of the status still goes out)
+            self._failed('measured response', exc)
+            measured = []
         new = self.outside - self._outside_reported
         self._outside_reported = self.outside.copy()
         problems += [f"{n} samples outside the model's envelope ({check})" for check, n in
@@ -398,6 +615,9 @@ class SimulatorNode(Node):
         values = []
         for topic, stats in self.stats.items():
             values += stats.values(topic, window, now)
+        values += self.measured_stats.values(contract.MEASURED_BASE_STRAIN.name, window, now)
+        values.append((f'{contract.MEASURED_BASE_STRAIN.name} publishers matched',
+                       str(self.measured_sub.get_publisher_count())))
         # Publishers this node's readers have matched: a source seen in the graph but not yet
         # here has its best-effort samples dropped.
         values += [(f'{topic} publishers matched', str(sub.get_publisher_count()))
@@ -451,6 +671,7 @@ class SimulatorNode(Node):
             values.append(('deck/imu callback_ms max since start',
                            f'{CALLBACK_BINS_MS[slowest + 1]:.4f}'))
             values.append(('deck/imu callback_ms samples since start', str(cumulative[-1])))
+        values += measured
         level = (DiagnosticStatus.ERROR if self.window_errors else
                  DiagnosticStatus.WARN if problems else DiagnosticStatus.OK)
         self.window_errors = 0
