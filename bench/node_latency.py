@@ -130,6 +130,8 @@ def main():
     parser.add_argument('--json', action='store_true', help='print one JSON object')
     parser.add_argument('--measured', action='store_true',
                         help='also stream measured base strain and track the first mode')
+    parser.add_argument('--no-tracking', action='store_true',
+                        help='with --measured: no identification (the measured input alone)')
     args = parser.parse_args()
     os.environ.update({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
                        'ROS_DOMAIN_ID': str(random.SystemRandom().randint(1, 100)),
@@ -175,6 +177,9 @@ def main():
         if args.measured:
             parameters.update({'mode_tracking_period_s': 1.0, 'mode_tracking_window_s': 45.0,
                                'mode_tracking_min_s': 30.0})
+            if args.no_tracking:  # longer than the trial stands
+                parameters.update({'mode_tracking_window_s': 3600.0,
+                                   'mode_tracking_min_s': 3600.0})
             topic = contract.MEASURED_BASE_STRAIN
             from geometry_msgs.msg import Vector3Stamped
             from g25_monitor.nodes.common import qos_profile

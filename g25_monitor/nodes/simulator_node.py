@@ -182,7 +182,8 @@ def wind_row(msg):
 
 def warm_up(params, config):
     """Run each compiled path of the stream rule once on a stream of its own (a joint
-    command, wind and deck samples) and the envelope checks: the first call of a numba
+    command, wind and deck samples), the envelope checks and the measured strain's input
+    rule: the first call of a numba
     function compiles it or loads it from its cache."""
     stream = GangwayStream(params, config, {})
     stream.push([kernel.JOINTS, kernel.WIND], [0, 0],
@@ -192,6 +193,9 @@ def warm_up(params, config):
         stream.push([kernel.DECK], [stamp], [row], clock_ns=stamp)
     envelope.inputs_outside(row, 9.81)
     envelope.outputs_outside(np.zeros(kernel.OUTPUTS), 20.0)
+    for latest in (2, None):  # the measured strain's input rule, with and without a clock
+        inputs.admit_one(inputs.MEASURED_STRAIN, 1, inputs.strain_row(0.0, 0.0, 2e11),
+                         inputs.last_stamps(), latest)
 
 
 class SimulatorNode(Node):
@@ -301,6 +305,9 @@ class SimulatorNode(Node):
         """The last one that found the mode."""
         self.identifications = 0
         self.tracking_error = None
+        self.tracking_wall_s = None
+        """Wall time the last identification took, from its submission (s)."""
+        self._submitted = None
         self._tracked_until_ns = None
         self._telescope = ([], [])
         """Stamps (ns) and lengths (m) of the accepted telescope commands (the last 10 s)."""
@@ -478,6 +485,7 @@ class SimulatorNode(Node):
                 return
             stamps, strain, length = run.window()
             self._tracked_until_ns = run.last_ns
+            self._submitted = self._steady()
             self.worker.submit(tracking.track_first_mode, self.params, stamps, strain, length)
         except Exception as exc:  # noqa: BLE001
             self._failed('mode tracking', exc)
@@ -487,6 +495,7 @@ class SimulatorNode(Node):
         if outcome is None:
             return
         ok, value = outcome
+        self.tracking_wall_s = self._steady() - self._submitted
         if not ok:
             self.tracking_error = value
             self.throttle.log('tracking', 'error', f'first-mode identification failed: '
@@ -511,7 +520,8 @@ class SimulatorNode(Node):
         if self.drift_alarm.active:
             return (f'{where}, beyond the {threshold * 100:g} % threshold: a stiffness loss '
                     '(a loose pin, a crack)?')
-        return f'{where}: within {threshold * 100 * self.drift_alarm.clear_fraction:g} %'
+        return (f'{where}: within {threshold * 100 * self.drift_alarm.clear_fraction:g} %, '
+                'the drift warning cleared')
 
     def _measured_values(self, problems):
         """The residual and the tracked first mode as ``/diagnostics`` values (none before a
@@ -545,7 +555,8 @@ class SimulatorNode(Node):
             values += [('first mode last record_s', f'{(t.end_ns - t.start_ns) * 1e-9:.1f}'),
                        ('first mode last stamp_s', f'{t.end_ns * 1e-9:.3f}'),
                        ('first mode last length_m', f'{t.length_m:.3f}'),
-                       ('first mode last note', t.note or 'found')]
+                       ('first mode last note', t.note or 'found'),
+                       ('first mode last wall_s', f'{self.tracking_wall_s:.2f}')]
         t = self.tracked_found
         if t is not None:
             std = 'n/a' if not np.isfinite(t.f_std_hz) else f'{t.f_std_hz:.4g}'

@@ -4,8 +4,9 @@ which a thread of the same process would hold for its Python parts (up to the 5 
 interval at a time, against a deck callback of 0.2 ms).
 
 The process is started at the first job (an absent measured topic costs nothing), ``spawn``
-(no fork of a process with DDS threads), at a lower priority (nice 10: on a busy machine
-the node comes first), BLAS on one thread, SIGINT ignored (a Ctrl-C to the process group is
+(no fork of a process with DDS threads), at the lowest priority (Linux ``SCHED_IDLE``, else
+nice 19: it runs on CPU time nothing else wants, so on a busy machine the node and its
+neighbours come first and an identification takes longer), BLAS on one thread, SIGINT ignored (a Ctrl-C to the process group is
 the node's to handle); it ends with the node (:meth:`Worker.close`), or by itself when the
 node's end of the pipe closes (the node killed).
 """
@@ -19,10 +20,13 @@ def _serve(jobs, results):
     """The worker process: run each ``(function, args)`` received, send back ``(True,
     result)`` or ``(False, 'Error: text')``, until the pipe closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        os.nice(10)
-    except OSError:
-        pass
+    try:  # Linux: run only on CPU time nothing else wants
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    except (AttributeError, OSError):
+        try:
+            os.nice(19)
+        except OSError:
+            pass
     from threadpoolctl import threadpool_limits
     threadpool_limits(limits=1)
     while True:
