@@ -13,12 +13,19 @@ or the interval from the last sample of a restored state to the first sample pus
 (the process was down, and samples after its last checkpoint were lost). Nothing was counted
 in a gap, so it is not calm either: the damage rate, and with it the remaining life, is taken
 over the covered time only.
+
+Counting in pieces: :class:`SeriesCounts` holds what a piece of the series (a bag) adds,
+computed alone (on another core, another day); :meth:`MinerAccumulator.merge` of the pieces
+in time order gives the accumulator that pushing the whole series gives, residue and
+coverage included (the rainflow residue carried from piece to piece,
+:func:`g25_fatigue.rainflow.reduce_reversals`).
 """
+from dataclasses import dataclass
 import math
 
 import numpy as np
 
-from g25_fatigue.rainflow import StreamingRainflow
+from g25_fatigue.rainflow import StreamingRainflow, reduce_reversals
 from g25_fatigue.sn_curve import curve_from_dict
 
 HOT_SPOTS = ('+x+z', '+x-z', '-x+z', '-x-z')
@@ -79,6 +86,97 @@ def _as_series(name, values):
     if bad.size:
         raise ValueError(f'{name}[{bad[0]}] is not finite ({array[bad[0]]})')
     return array
+
+
+@dataclass
+class SeriesCounts:
+    """What a piece of a base-stress series adds to a :class:`MinerAccumulator`, to be merged
+    (:meth:`MinerAccumulator.merge`) with the pieces before and after it.
+
+    Attributes
+    ----------
+    curve : dict
+        The S-N curve the damage is on (``SNCurve.to_dict()``).
+    max_gap_s : float
+        The gap rule's limit (s).
+    samples : int
+        Samples in the piece.
+    start_time_s, last_time_s : float or None
+        Times of its first and last sample (s); None without samples.
+    gap_s, gap_count : float, int
+        Stamp time (s) and number of the gaps inside the piece (:func:`gaps`).
+    gaps : list of [from_s, to_s]
+        Its last :data:`GAPS_KEPT` gaps.
+    damage, cycles : list of float
+        Per hot spot, the damage and cycles of the full cycles the piece closes wherever it
+        stands (:func:`~g25_fatigue.rainflow.reduce_reversals`).
+    points : list of list of float
+        Per hot spot, the turning points left (Pa), which the merge counts after the residue
+        of the pieces before.
+    """
+
+    curve: dict
+    max_gap_s: float
+    samples: int
+    start_time_s: float
+    last_time_s: float
+    gap_s: float
+    gap_count: int
+    gaps: list
+    damage: list
+    cycles: list
+    points: list
+
+    @classmethod
+    def of(cls, curve, time_s, sigma_x_pa, sigma_z_pa, max_gap_s=5.0):
+        """Count one piece of a series, as :meth:`MinerAccumulator.push` takes it (gate 0).
+
+        Parameters
+        ----------
+        curve : g25_fatigue.sn_curve.SNCurve
+        time_s : array_like, shape (n,)
+            Sample times (s), non-decreasing.
+        sigma_x_pa, sigma_z_pa : array_like, shape (n,)
+            Base-section bending stresses (Pa).
+        max_gap_s : float
+            A longer interval between samples (s) is a gap.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`MinerAccumulator.push`.
+        """
+        t = _as_series('time_s', time_s)
+        sigma_x = _as_series('sigma_x_pa', sigma_x_pa)
+        sigma_z = _as_series('sigma_z_pa', sigma_z_pa)
+        if not t.size == sigma_x.size == sigma_z.size:
+            raise ValueError(f'time_s, sigma_x_pa and sigma_z_pa differ in length '
+                             f'({t.size}, {sigma_x.size}, {sigma_z.size})')
+        back = np.flatnonzero(np.diff(t) < 0)
+        if back.size:
+            raise ValueError(f'time goes backwards at time_s[{back[0] + 1}] '
+                             f'({t[back[0] + 1]} s after {t[back[0]]} s)')
+        with np.errstate(over='ignore'):
+            corners = hot_spot_stresses(sigma_x, sigma_z)
+        if not np.all(np.isfinite(corners)):
+            raise ValueError('sigma_x_pa + sigma_z_pa overflows')
+        gap, intervals = gaps(t, max_gap_s)
+        damage, cycles, points = [], [], []
+        for corner in corners:
+            closed, left = reduce_reversals(corner)
+            damage.append(float(curve.damage(closed[:, 0], closed[:, 2])))
+            cycles.append(float(closed[:, 2].sum()))
+            points.append(left.tolist())
+        ends = np.flatnonzero(gap)[-GAPS_KEPT:]
+        return cls(curve.to_dict(), float(max_gap_s), int(t.size),
+                   float(t[0]) if t.size else None, float(t[-1]) if t.size else None,
+                   float(intervals[gap].sum()), int(gap.sum()),
+                   [[float(t[i] - intervals[i]), float(t[i])] for i in ends],
+                   damage, cycles, points)
+
+    def to_dict(self):
+        """JSON-able values; ``SeriesCounts(**d)`` inverts (floats by ``repr``, exactly)."""
+        return dict(self.__dict__)
 
 
 class MinerAccumulator:
@@ -173,6 +271,53 @@ class MinerAccumulator:
         if self.start_time_s is None:
             self.start_time_s = float(t[0])
         self.last_time_s = float(t[-1])
+
+    def merge(self, counts):
+        """Add a piece of the series counted apart (:class:`SeriesCounts`), the one after the
+        samples already accumulated: the result is that of pushing its samples.
+
+        The interval from the last sample to the piece's first is a gap when longer than
+        ``max_gap_s`` (or after a restore), as in :meth:`push`; the piece's turning points
+        are counted on this accumulator's rainflow residue.
+
+        Raises
+        ------
+        ValueError
+            If the piece is on another S-N curve or gap limit, this accumulator has a
+            hysteresis gate (the pieces are reduced at gate 0), or the piece starts before
+            the last sample; the accumulator is left unchanged.
+        """
+        if counts.curve != self.curve.to_dict() or counts.max_gap_s != self.max_gap_s:
+            raise ValueError(f'counts on S-N curve {counts.curve} and max_gap_s '
+                             f'{counts.max_gap_s} s merged into an accumulator on '
+                             f'{self.curve.to_dict()} and {self.max_gap_s} s')
+        if self.hysteresis_pa != 0.0:
+            raise ValueError('counts reduced at gate 0 merged into an accumulator with a '
+                             f'hysteresis gate of {self.hysteresis_pa} Pa')
+        if not counts.samples:
+            return
+        first = counts.start_time_s
+        if self.last_time_s is not None and first < self.last_time_s:
+            raise ValueError(f'time goes backwards: counts from {first} s merged after the '
+                             f'last sample at {self.last_time_s} s')
+        gap, intervals = gaps(np.array([first]), self.max_gap_s, self.last_time_s)
+        if gap[0] or self._resumed:
+            self.gaps.append([float(first - intervals[0]), float(first)])
+            self.gap_s += float(intervals[0])
+            self.gap_count += 1
+        self.gaps.extend([list(g) for g in counts.gaps])
+        del self.gaps[:-GAPS_KEPT]
+        self.gap_s += counts.gap_s
+        self.gap_count += counts.gap_count
+        self._resumed = False
+        for i, counter in enumerate(self._counters):
+            cycles = counter.push(counts.points[i])
+            self._damage[i] += counts.damage[i] + self.curve.damage(cycles[:, 0], cycles[:, 2])
+            self._cycles[i] += counts.cycles[i] + cycles[:, 2].sum()
+        self.samples += counts.samples
+        if self.start_time_s is None:
+            self.start_time_s = float(first)
+        self.last_time_s = float(counts.last_time_s)
 
     @property
     def damage(self):

@@ -108,6 +108,108 @@ def _closing_cycles(stack, n, detector):
     return out[:k]
 
 
+@numba.njit(cache=True, inline='always')
+def _add_reduced_point(value, points, n, out, k):
+    """Append one turning point; take out, as full cycles into ``out``, the pairs it and the
+    points before strictly enclose (the four-point rule)."""
+    points[n] = value
+    n += 1
+    while n >= 4:
+        inner = abs(points[n - 3] - points[n - 2])
+        if not (inner < abs(points[n - 4] - points[n - 3])
+                and inner < abs(points[n - 2] - points[n - 1])):
+            break
+        out[k, 0] = inner
+        out[k, 1] = 0.5 * (points[n - 3] + points[n - 2])
+        out[k, 2] = 1.0
+        k += 1
+        points[n - 3] = points[n - 1]
+        n -= 2
+    return n, k
+
+
+@numba.njit(cache=True)
+def _reduce(samples):
+    """:func:`reduce_reversals` of finite samples: (cycles (k, 3), points left)."""
+    points = np.empty(samples.size)
+    out = np.empty((samples.size // 2 + 1, 3))
+    if samples.size == 0:
+        return out[:0], points[:0]
+    n, k = _add_reduced_point(samples[0], points, 0, out, 0)
+    # The turning-point detector of _count with gate 0.
+    candidate = samples[0]
+    direction = 0.0
+    for i in range(1, samples.size):
+        x = samples[i]
+        if direction == 0.0:
+            if x != candidate:
+                direction = 1.0 if x > candidate else -1.0
+                candidate = x
+        elif (x - candidate) * direction > 0.0:
+            candidate = x
+        elif (candidate - x) * direction > 0.0:
+            n, k = _add_reduced_point(candidate, points, n, out, k)
+            direction = -direction
+            candidate = x
+    if direction != 0.0:
+        # The last extreme, pending: the stream pushes it only once the signal moves back,
+        # so the pairs it encloses close after the piece.
+        points[n] = candidate
+        n += 1
+    return out[:k], points[:n]
+
+
+def reduce_reversals(samples):
+    """A piece of a signal as the cycles it closes wherever it stands, and what is left.
+
+    The turning points of ``samples`` (the first sample, every reversal, the pending last
+    extreme; gate 0) lose every pair (b, c) of consecutive points that their neighbours a
+    and d strictly enclose, ``|b - c| < |a - b|`` and ``|b - c| < |c - d|`` (the four-point
+    rule), as a full cycle, until none is left. Whatever signal comes before and after the
+    piece, ASTM E1049 5.4.4 closes each such pair as that same full cycle, and counting the
+    points left in the piece's place gives exactly the other cycles and the same residue:
+    when d arrives, b and c are the top of the stack above at least one point no closer than
+    a (the rule never discards a point it encloses), so X > Y closes them whole and what
+    stays is what pushing d in their place gives. The first point is never taken out and
+    the pending last extreme closes nothing (the stream pushes it only once the signal moves
+    back, after the piece): the first may be no turning point of the whole signal, but then
+    the true one lies farther out and encloses the pair all the more. So a long signal counts in
+    independent pieces: ``StreamingRainflow().push`` of each piece's points in order, plus
+    the pieces' cycles, equals the stream of the whole (`g25_fatigue.miner.SeriesCounts`).
+
+    Parameters
+    ----------
+    samples : array_like
+        Stress samples (Pa), one-dimensional, finite.
+
+    Returns
+    -------
+    cycles : ndarray, shape (k, 3)
+        The full cycles taken out, rows ``[range_pa, mean_pa, 1.0]``.
+    points : ndarray, shape (m,)
+        The points left (Pa), in signal order: a converging-diverging residue, typically a
+        few dozen points however long the piece.
+
+    Raises
+    ------
+    ValueError
+        If a sample is NaN or infinite, naming its index.
+
+    Examples
+    --------
+    >>> cycles, points = reduce_reversals([0, 5, 1, 4, 2, 6, -3])
+    >>> cycles[:, 0].tolist(), points.tolist()
+    ([2.0, 4.0], [0.0, 6.0, -3.0])
+    """
+    samples = np.asarray(samples, dtype=np.float64)
+    if samples.ndim != 1:
+        raise ValueError(f'samples must be one-dimensional, got shape {samples.shape}')
+    bad = np.flatnonzero(~np.isfinite(samples))
+    if bad.size:
+        raise ValueError(f'sample {bad[0]} is not finite ({samples[bad[0]]})')
+    return _reduce(samples)
+
+
 class StreamingRainflow:
     """ASTM E1049-85 5.4.4 rainflow counting of a signal fed in chunks of any size.
 

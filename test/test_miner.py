@@ -6,7 +6,8 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from g25_fatigue.miner import HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator, hot_spot_stresses
+from g25_fatigue.miner import (HOT_SPOTS, SECONDS_PER_YEAR, MinerAccumulator, SeriesCounts,
+                               hot_spot_stresses)
 from g25_fatigue.rainflow import rainflow_cycles
 from g25_fatigue.sn_curve import parse_sn_curve
 
@@ -125,3 +126,41 @@ def test_state_restores_mid_stream_exactly():
     np.testing.assert_allclose(restored.damage, whole.damage, rtol=1e-12)
     assert restored.samples == whole.samples and restored.elapsed_s == whole.elapsed_s
     np.testing.assert_array_equal(restored.cycles, whole.cycles)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.lists(st.integers(0, 3000), max_size=8),
+       st.lists(st.integers(0, 2999), max_size=4))
+def test_pieces_counted_apart_merge_into_the_whole_stream(seed, cuts, gaps_at):
+    t, sx, sz = random_history(seed, n=3000)
+    for i in gaps_at:  # deck gaps (7 s > max_gap_s), maybe at a seam
+        t[i:] += 7.0
+    whole = MinerAccumulator(CURVE)
+    fed(whole, (t, sx, sz), [c + 50 for c in range(0, 3000, 50)])
+    merged = MinerAccumulator(CURVE)
+    for piece in np.split(np.arange(t.size), sorted(cuts)):
+        counts = SeriesCounts.of(CURVE, t[piece], sx[piece], sz[piece])
+        merged.merge(SeriesCounts(**json.loads(json.dumps(counts.to_dict()))))
+    a, b = whole.state(), merged.state()
+    np.testing.assert_allclose(b['damage'], a['damage'], rtol=1e-12)
+    np.testing.assert_allclose(b['cycles'], a['cycles'], rtol=1e-12)
+    assert b['rainflow'] == a['rainflow'] and b['gaps'] == a['gaps']
+    assert (b['samples'], b['start_time_s'], b['last_time_s'], b['gap_count']) == \
+        (a['samples'], a['start_time_s'], a['last_time_s'], a['gap_count'])
+    assert math.isclose(merged.gap_s, whole.gap_s, rel_tol=1e-12, abs_tol=1e-12)
+    assert math.isclose(merged.remaining_life_years, whole.remaining_life_years, rel_tol=1e-12)
+    np.testing.assert_allclose(merged.residue_damage, whole.residue_damage, rtol=1e-12)
+
+
+def test_merge_refuses_counts_it_cannot_continue():
+    t, sx, sz = random_history(1)
+    counts = SeriesCounts.of(CURVE, t, sx, sz)
+    acc = MinerAccumulator(CURVE)
+    acc.merge(counts)
+    with pytest.raises(ValueError, match='time goes backwards'):
+        acc.merge(counts)
+    with pytest.raises(ValueError, match='S-N curve'):
+        MinerAccumulator(parse_sn_curve('B1')).merge(counts)
+    with pytest.raises(ValueError, match='hysteresis'):
+        MinerAccumulator(CURVE, hysteresis_pa=1e6).merge(counts)
+    assert acc.samples == t.size

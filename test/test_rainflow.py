@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import rainflow as rainflow_package
 
-from g25_fatigue.rainflow import StreamingRainflow, rainflow_cycles
+from g25_fatigue.rainflow import StreamingRainflow, rainflow_cycles, reduce_reversals
 from g25_fatigue.sn_curve import parse_sn_curve
 
 ASTM_EXAMPLE = [-2, 1, -3, 5, -1, 3, -4, 4, -2]
@@ -147,3 +147,37 @@ def test_long_monotone_runs_grow_the_stack():
                                                             for i in range(500)], dtype=float)
     np.testing.assert_array_equal(streamed(signal, [7, 300, 301, 999]),
                                   package_cycles(signal))
+
+
+def counted_in_pieces(signal, cuts):
+    """(cycles, counter) of ``signal`` cut at ``cuts``, each piece reduced alone and its
+    points pushed in order (what a fleet merge does)."""
+    counter, cycles = StreamingRainflow(), []
+    for piece in np.split(signal, sorted(c % (signal.size + 1) for c in cuts)):
+        closed, points = reduce_reversals(piece)
+        cycles += [closed, counter.push(points)]
+    return np.concatenate(cycles), counter
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.one_of(signals, float_signals), st.lists(st.integers(0, 100), max_size=12))
+def test_pieces_reduced_alone_count_as_the_whole_stream(signal, cuts):
+    whole = StreamingRainflow()
+    closed = whole.push(signal)
+    cycles, counter = counted_in_pieces(signal, cuts)
+    # The same cycles (in another order) and the very same residue and detector state.
+    assert sorted(map(tuple, cycles.tolist())) == sorted(map(tuple, closed.tolist()))
+    assert counter.state() == whole.state()
+
+
+def test_reduced_piece_is_its_enclosed_cycles_and_a_short_residue():
+    cycles, points = reduce_reversals([0, 5, 1, 4, 2, 6, -3])
+    assert cycles.tolist() == [[2.0, 3.0, 1.0], [4.0, 3.0, 1.0]] and points.tolist() == [0, 6, -3]
+    # The pending last extreme closes nothing: (4, 2) waits for the signal to move back.
+    assert reduce_reversals([0, 5, 1, 4, 2, 6])[1].tolist() == [0, 5, 1, 4, 2, 6]
+    signal = np.random.default_rng(3).standard_normal(100_000)
+    cycles, points = reduce_reversals(signal)
+    assert points.size < 60 and cycles.shape[0] > 30_000
+    assert reduce_reversals([])[1].size == 0 and reduce_reversals([2.0, 2.0])[1].tolist() == [2.0]
+    with pytest.raises(ValueError, match='sample 1 is not finite'):
+        reduce_reversals([0.0, np.nan])
