@@ -97,12 +97,21 @@ class GangwayStream:
         plus its lag behind the newest stamp at its arrival, up to this (s); default
         ``reorder_window_s`` (a fixed window). A batch grows it once, after it: pushed one
         at a time (the node), the window follows each late arrival.
+    step_origin_ns : int, optional
+        The first record's clock starts up to one internal step before its first deck sample,
+        at a whole number of steps from this stamp: its steps fall where those of a record
+        started at this stamp fall. A stream that joins another's record midway (a warm-up,
+        ``g25 fleet``) then converges to it; on another step grid it would stay apart by the
+        step's discretization (1e-3 of the stress at 2.5 ms, VALIDATION §9). Default: at
+        the first deck sample, as every later record.
     """
 
     def __init__(self, params, config, initial_joints, constant_wind=(0.0, 0.0, 0.0),
                  max_gap_s=5.0, max_future_s=5.0, reorder_window_s=0.0,
-                 max_reorder_window_s=None):
+                 max_reorder_window_s=None, step_origin_ns=None):
         self.params, self.config = params, config
+        self.step_origin_ns = step_origin_ns
+        self.step_ns = int(round(config.time_step_s * 1e9))
         self.bounds = inputs.input_bounds(params)
         self.max_gap_ns = int(round(max_gap_s * 1e9))
         self.max_future_ns = int(round(max_future_s * 1e9))
@@ -362,6 +371,8 @@ class GangwayStream:
                 continue
             if lo in starts:
                 self.origin_ns = int(stamps_ns[lo])
+                if self.step_origin_ns is not None and not self.records:
+                    self.origin_ns -= (self.origin_ns - self.step_origin_ns) % self.step_ns
                 self.simulator = self.simulator.restarted(self._joint_rates(self.origin_ns),
                                                           rows[lo])
                 self.records += 1

@@ -629,7 +629,7 @@ def read_bags(paths, remap=None):
             skipped.append(exc)
     if not parts:
         raise skipped[0]
-    parts.sort(key=_first_arrival)
+    parts.sort(key=first_arrival)
     merged = BagData(paths=[p for b in parts for p in b.paths],
                      warnings=[f'{exc}; skipped' for exc in skipped]
                      + [w for b in parts for w in b.warnings], remap=remap)
@@ -638,7 +638,7 @@ def read_bags(paths, remap=None):
     return merged, parts
 
 
-def _first_arrival(bag):
+def first_arrival(bag):
     """(earliest log time, earliest stamp) (ns) of any series of a `BagData`."""
     series = [getattr(bag, a) for _, a, _ in _INPUTS.values() if getattr(bag, a) is not None]
     return (min(int(s.log_time_ns.min()) for s in series),

@@ -28,6 +28,9 @@ CHUNK_ROWS = 50_000
 MAX_REFUSAL_LINES = 5
 """Warning lines per bag, input and reason (and per bag for deck gaps); the rest is counted
 in one more line."""
+MAX_GAP_S = 5.0
+"""A longer interval between deck samples (s) ends a record and is not covered (the
+simulator node's ``max_gap_s`` default)."""
 
 
 @dataclass
@@ -146,7 +149,37 @@ def gap_warnings(stamp_ns, parts, first_deck_ns, max_gap_s):
     return lines
 
 
-def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0, remap=None):
+def push_rows(stream, kinds, stamp_ns, rows, preset, log_ns):
+    """Input rows (:func:`input_rows`) through ``stream`` in chunks of `CHUNK_ROWS`; yields
+    each chunk's (lo, hi, `g25_dynamics.stream.PushResult`)."""
+    for lo in range(0, kinds.size, CHUNK_ROWS):
+        hi = min(lo + CHUNK_ROWS, kinds.size)
+        yield lo, hi, stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi],
+                                  log_ns[lo:hi])
+
+
+def warm_up(stream, parts, seconds):
+    """The inputs of the last ``seconds`` of stamp time of the bags ``parts`` (before the
+    last stamp of any) through ``stream``, their outputs discarded.
+
+    The stream then carries into the next bag what one stream through all of them would:
+    the commands, wind and efforts in force, the last stamps the admission checks, and the
+    dynamic state, up to what the record started in the warm-up has not yet damped out (no
+    record crosses a gap longer than ``max_gap_s``, so after one nothing is left over).
+    """
+    inputs_of = [input_rows(part) for part in parts]
+    end_ns = max(int(np.max(rows[1])) for rows in inputs_of)
+    cut_ns = end_ns - int(round(seconds * 1e9))
+    for kinds, stamp_ns, rows, preset, _, log_ns in inputs_of:
+        # Rows are in the order of their topics' latest stamps: the kept ones are a suffix.
+        keep = np.maximum.accumulate(stamp_ns) >= cut_ns
+        for _ in push_rows(stream, kinds[keep], stamp_ns[keep], rows[keep], preset[keep],
+                           log_ns[keep]):
+            pass
+
+
+def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=MAX_GAP_S,
+             remap=None, stream=None):
     """Bags in time order through the stream rule and the Simulator, as one stream.
 
     Returns (the merged `bags.BagData` with its warnings, the parts of each bag, the stamps
@@ -155,9 +188,14 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
     refuses are left out, each counted in the warnings, as the node refuses them, and so is
     every deck gap longer than ``max_gap_s`` (:func:`gap_warnings`). ``remap``: a contract
     topic read from another recorded name (:func:`g25_io.bags.read_bags`).
+    ``stream``: a `GangwayStream` to continue (one a :func:`warm_up` has run: ``g25 fleet``,
+    a bag per task), default a new one of ``params``, ``config``, ``initial_joints`` and
+    ``max_gap_s``; the records run count its records.
     """
     data, parts = bags.read_bags(paths, remap)
-    stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
+    if stream is None:
+        stream = GangwayStream(params, config, initial_joints, max_gap_s=max_gap_s)
+    unposed_before = stream.unposed
     stamps, outputs, deck_ns, deck_rows, first_deck_ns = [], [], [], [], []
     total = sum(sum(p.messages.values()) for p in parts)
     with tqdm(total=total, unit='msg', desc='replay', disable=not progress,
@@ -165,10 +203,7 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
         for part in parts:
             kinds, stamp_ns, rows, preset, index, log_ns = input_rows(part)
             codes, columns, before = [], [], len(deck_ns)
-            for lo in range(0, kinds.size, CHUNK_ROWS):
-                hi = min(lo + CHUNK_ROWS, kinds.size)
-                result = stream.push(kinds[lo:hi], stamp_ns[lo:hi], rows[lo:hi], preset[lo:hi],
-                                     log_ns[lo:hi])
+            for lo, hi, result in push_rows(stream, kinds, stamp_ns, rows, preset, log_ns):
                 codes.append(result.codes)
                 columns.append(result.columns)
                 deck = (kinds[lo:hi] == kernel.DECK) & (result.codes == 0)
@@ -191,10 +226,10 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
         raise ValueError(f'{", ".join(map(str, paths))}: no usable deck/imu samples'
                          + ''.join(f'; {w}' for w in data.warnings))
     data.warnings += gap_warnings(stamps, parts, first_deck_ns, max_gap_s)
-    if stream.unposed:
-        data.warnings.append(f'topic deck/imu: {stream.unposed} samples stamped before the '
-                             'first joint command not applied (no pose known), their time '
-                             'not covered')
+    if stream.unposed > unposed_before:
+        data.warnings.append(f'topic deck/imu: {stream.unposed - unposed_before} samples '
+                             'stamped before the first joint command not applied (no pose '
+                             'known), their time not covered')
     # Accepted deck stamps increase, and the applied ones are among them.
     applied = np.searchsorted(np.concatenate(deck_ns), stamps)
     return (data, parts, stamps, np.concatenate(outputs), np.concatenate(deck_rows)[applied],
@@ -202,7 +237,7 @@ def simulate(paths, params, config, initial_joints, progress=True, max_gap_s=5.0
 
 
 def replay(paths, params, config, curve, initial_joints, hysteresis_pa=0.0, progress=True,
-           max_gap_s=5.0, remap=None):
+           max_gap_s=MAX_GAP_S, remap=None):
     """Replay bags in time order as one stream (:func:`simulate`), then count the base stress
     as the fatigue node does; returns a :class:`ReplayRecord`."""
     data, _, stamps, outputs, deck_rows, records = simulate(
@@ -259,13 +294,20 @@ def summary(record, paths, wall_s):
         'max_abs_tip_deflection_m': {'x': peak('tip_deflection_x_m'),
                                      'z': peak('tip_deflection_z_m')},
         'max_abs_base_stress_pa': {'x': peak('base_stress_x_pa'), 'z': peak('base_stress_z_pa')},
-        'damage': record.accumulator.governing_damage,
-        'residue_damage': float(record.accumulator.residue_damage[
-            record.accumulator.governing_hot_spot]),
-        'remaining_life_years': record.accumulator.remaining_life_years,
-        'coverage': {'covered_s': record.accumulator.covered_s,
-                     'gap_s': record.accumulator.gap_s},
+        **fatigue_summary(record.accumulator),
         'realtime_factor': duration / wall_s if wall_s > 0 else math.inf,
+    }
+
+
+def fatigue_summary(accumulator):
+    """The fatigue figures of the JSON summaries (``g25 replay``, ``g25 fleet``): damage of
+    the governing hot spot (closed cycles), its open residue as half cycles, the remaining
+    life at the rate over the covered time, and the coverage (s)."""
+    return {
+        'damage': accumulator.governing_damage,
+        'residue_damage': float(accumulator.residue_damage[accumulator.governing_hot_spot]),
+        'remaining_life_years': accumulator.remaining_life_years,
+        'coverage': {'covered_s': accumulator.covered_s, 'gap_s': accumulator.gap_s},
     }
 
 

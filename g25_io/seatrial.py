@@ -24,6 +24,7 @@ Frames
 """
 from dataclasses import dataclass
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -618,3 +619,27 @@ def write_trial(path, spec, storage='mcap', params=None):
     trial = sample_trial(spec, params)
     bags.write_bag(path, serialize_trial(trial, spec), storage)
     return trial
+
+
+def write_split_trial(folder, spec, split_s, storage='mcap', params=None):
+    """Draw the trial of ``spec`` and write it as a recorder splitting its recording does:
+    one rosbag2 bag per ``split_s`` of stamp time, ``folder/part_000``, ``part_001``, ...,
+    each message in the bag of its stamp (bag k+1 starts where bag k ends).
+
+    Returns
+    -------
+    (the trial dict of `sample_trial`, the bag paths in time order).
+    """
+    trial = sample_trial(spec, params)
+    topics = serialize_trial(trial, spec)
+    split_ns = int(round(split_s * 1e9))
+    count = int(np.ceil(spec.duration_s / split_s))
+    paths = []
+    for k in range(count):
+        part = []
+        for topic, msgtype, qos, stamps, raws in topics:
+            mine = np.flatnonzero((stamps - spec.start_ns) // split_ns == k)
+            part.append((topic, msgtype, qos, stamps[mine], [raws[i] for i in mine]))
+        paths.append(Path(folder) / f'part_{k:03d}')
+        bags.write_bag(paths[-1], part, storage)
+    return trial, paths
