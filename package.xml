@@ -24,9 +24,9 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <!-- No rosdep key exists for mcap, lz4, threadpoolctl or backports.zstd (rosdistro's
-       rosdep/base.yaml and rosdep/python.yaml): docs/OPERATIONS.md section 1 installs them
-       with pip. -->
+  <!-- No rosdep key exists for mcap, lz4, threadpoolctl, backports.zstd, dask, distributed
+       or pyarrow (rosdistro's rosdep/base.yaml and rosdep/python.yaml): docs/OPERATIONS.md
+       section 1 installs them with pip. -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

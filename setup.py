@@ -17,7 +17,8 @@ setup(
     ],
     # Versions are pinned in requirements.txt, the one place they are fixed.
     install_requires=['numpy', 'scipy', 'PyYAML', 'matplotlib', 'tqdm', 'numba', 'mcap', 'rosbags',
-                      'lz4', 'threadpoolctl', 'backports.zstd; python_version < "3.14"'],
+                      'lz4', 'threadpoolctl', 'backports.zstd; python_version < "3.14"',
+                      'dask[distributed]', 'pyarrow'],
     zip_safe=True,
     maintainer='G25 monitor developers',
     maintainer_email='g25-monitor@example.com',

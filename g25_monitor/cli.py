@@ -14,9 +14,9 @@ import sys
 from threadpoolctl import threadpool_limits
 
 from g25_io.params_file import default_params_path
-from g25_monitor.commands import calibrate, make_bag, modes, rainflow, replay, simulate
+from g25_monitor.commands import calibrate, fleet, make_bag, modes, rainflow, replay, simulate
 
-COMMANDS = (modes, rainflow, simulate, replay, make_bag, calibrate)
+COMMANDS = (modes, rainflow, simulate, replay, make_bag, calibrate, fleet)
 
 
 def build_parser():
