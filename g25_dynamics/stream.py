@@ -102,8 +102,8 @@ class GangwayStream:
         at a whole number of steps from this stamp: its steps fall where those of a record
         started at this stamp fall. A stream that joins another's record midway (a warm-up,
         ``g25 fleet``) then converges to it; on another step grid it would stay apart by the
-        step's discretization (1e-3 of the stress at 2.5 ms, VALIDATION §9). Default: at
-        the first deck sample, as every later record.
+        step's discretization (1e-2 of the vertical stress at 2.5 ms, more of the lateral,
+        VALIDATION §9). Default: at the first deck sample, as every later record.
     """
 
     def __init__(self, params, config, initial_joints, constant_wind=(0.0, 0.0, 0.0),

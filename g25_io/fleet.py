@@ -38,8 +38,9 @@ from g25_io import bags, replay
 from g25_io.params_file import load_params
 
 WARMUP_S = 60.0
-"""Stamp time of the bags before a bag simulated ahead of it (s): a dozen time constants
-1/(zeta omega) of the first mode (zeta 3 % at 1 Hz: 5.3 s)."""
+"""Stamp time of the bags before a bag simulated ahead of it (s): eleven time constants
+1/(zeta omega) of the first vertical mode (1.0 Hz, zeta 2.8 %: 5.6 s), 1.6 of the first
+lateral one (0.40 Hz, zeta 1.1 %: 36 s), which bounds what is left (VALIDATION §9)."""
 STEP_NS = int(round(SimulatorConfig().time_step_s * 1e9))
 """The simulator's internal step (ns): a record's clock runs on a grid of it from its start."""
 CACHE_VERSION = 1

@@ -1,4 +1,4 @@
-"""``g25``: the command line for offline work (modes, rainflow, simulate, replay, bags, calibration).
+"""``g25``: the command line for offline work (modes, rainflow, simulate, replay, bags, calibration, fleets).
 
 Each sub-command lives in ``g25_monitor/commands/<name>.py`` and exposes
 ``add_parser(subparsers)``, which registers its arguments and sets ``func(args) -> dict``.

@@ -232,7 +232,7 @@ def report_html(gangways, merged, rows):
             f'<td>{share}</td></tr>')
     failed = [f'<tr><td>{html.escape(r["gangway"])}</td><td>{html.escape(r["bag"])}</td>'
               f'<td>{html.escape(r["error"])}</td></tr>' for r in rows if r['error']]
-    failed_html = ('<table><tr><th>gangway</th><th>bag</th><th>error</th></tr>'
+    failed_html = ('<table class="text"><tr><th>gangway</th><th>bag</th><th>error</th></tr>'
                    + ''.join(failed) + '</table>') if failed else '<p>None.</p>'
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>g25 fleet report</title>
@@ -241,7 +241,7 @@ body {{ font-family: sans-serif; margin: 1.5em; color: #222; }}
 table {{ border-collapse: collapse; margin-bottom: 1em; }}
 th, td {{ border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: right; }}
 th {{ background: #eee; }}
-td:first-child, th:first-child {{ text-align: left; }}
+td:first-child, th:first-child, table.text td, table.text th {{ text-align: left; }}
 img {{ max-width: 100%; }}
 </style></head><body>
 <h1>g25 fleet report</h1>
@@ -280,9 +280,8 @@ def _report_png(gangways, rows_of):
         good = [r for r in rows_of[g.id] if r['error'] is None]
         if not good:
             continue
-        ends = [r['end_s'] for r in good]
-        ax_d.step(when(ends), np.cumsum([r['damage'] for r in good]), where='post',
-                  label=g.id)
+        ax_d.step(when([good[0]['start_s']] + [r['end_s'] for r in good]),
+                  np.cumsum([0.0] + [r['damage'] for r in good]), where='post', label=g.id)
         ax_c.broken_barh([(when(r['start_s']), when(r['end_s']) - when(r['start_s']))
                           for r in good], (n - 0.4, 0.8))
     ax_d.set(ylabel='Miner damage D')
@@ -291,7 +290,9 @@ def _report_png(gangways, rows_of):
         ax_d.legend(loc='upper left')
     ax_c.set(yticks=range(len(gangways)), yticklabels=[g.id for g in gangways],
              xlabel='stamp time (UTC)', ylabel='bags')
-    ax_c.xaxis.set_major_formatter(mdates.ConciseDateFormatter(ax_c.xaxis.get_major_locator()))
+    locator = mdates.AutoDateLocator()
+    ax_c.xaxis.set_major_locator(locator)
+    ax_c.xaxis.set_major_formatter(mdates.ConciseDateFormatter(locator))
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format='png', dpi=80)
