@@ -9,6 +9,7 @@ files that ``load_state`` and a real ``fatigue_node`` resume), a rerun into the 
 (nothing replayed, the same figures), a run whose worker is killed by SIGKILL at its first
 replay task (the same result) and the report in headless Chromium.
 """
+import dataclasses
 import json
 import math
 import os
@@ -24,8 +25,9 @@ import pytest
 from g25_dynamics.simulator import SimulatorConfig
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_fatigue.state import load_state
-from g25_io import bags, replay, seatrial
+from g25_io import bags, fleet, replay, seatrial
 from g25_io.params_file import load_params
+from g25_monitor.cli import main
 from ros1_bags import write_ros1
 
 pytestmark = pytest.mark.slow
@@ -67,12 +69,11 @@ def case(tmp_path_factory):
     return root
 
 
-def g25(*args, check=True):
-    """``g25 ARGS`` in a new process: (exit status, stdout, stderr)."""
+def g25(*args):
+    """``g25 ARGS`` in a new process, which must succeed: (exit status, stdout, stderr)."""
     done = subprocess.run([sys.executable, '-m', 'g25_monitor.cli', *map(str, args)],
                           capture_output=True, text=True, timeout=600)
-    if check:
-        assert done.returncode == 0, done.stderr
+    assert done.returncode == 0, done.stderr
     return done.returncode, done.stdout, done.stderr
 
 
@@ -219,7 +220,7 @@ def test_a_worker_killed_mid_run_changes_nothing(first_run, case, tmp_path):
         pq.read_table(case / 'out' / 'fleet.parquet').to_pylist()
 
 
-def test_bad_manifests_are_one_line_naming_the_field(tmp_path):
+def test_bad_manifests_are_one_line_naming_the_field(tmp_path, capsys):
     cases = {
         'gangways: []\n': 'gangways: expected a list',
         'gangways:\n  - bags: [x]\n': 'gangways[0]: id is required',
@@ -233,7 +234,8 @@ def test_bad_manifests_are_one_line_naming_the_field(tmp_path):
     }
     for text, message in cases.items():
         (tmp_path / 'm.yaml').write_text(text)
-        status, stdout, stderr = g25('fleet', tmp_path / 'm.yaml', '--json', check=False)
+        status = main(['fleet', str(tmp_path / 'm.yaml'), '--json'])
+        stdout, stderr = capsys.readouterr()
         assert status == 2 and stdout == '', text
         assert len(stderr.strip().splitlines()) == 1, stderr
         assert stderr.startswith(f'g25 fleet: error: {tmp_path / "m.yaml"}: ') and message in stderr
@@ -268,3 +270,17 @@ def test_report_renders_in_headless_chromium_without_console_errors(first_run, c
                    '</body></html>')
     console = chromium_console(chromium, bad, tmp_path / 'bad.png', tmp_path / 'profile')
     assert any('boom' in line for line in console), console
+
+
+def test_a_task_on_another_step_grid_than_its_record_runs_again():
+    task = fleet.BagTask('b', 's', ('a',), ('r',), 60.0, None, 'p', 'q', 'B1', ())
+    tasks = [dataclasses.replace(task, bag=name, step_phase_ns=phase)
+             for name, phase in (('b0', None), ('b1', 7), ('b2', 7), ('b3', 7), ('b4', 9))]
+    results = [{'continues': False, 'record_origin_ns': 2_500_000 * 4 + 5},  # the first record
+               {'continues': True, 'record_origin_ns': None},   # guessed 7, in force 5
+               None,                                            # failed: passes the grid on
+               {'continues': False, 'record_origin_ns': 2_500_000 * 9 + 7},  # after a gap
+               {'continues': True, 'record_origin_ns': None}]   # guessed 9, in force 7
+    again = fleet.step_origins(tasks, results)
+    assert [(k, t.bag, t.step_phase_ns) for k, t in again] == [(1, 'b1', 5), (4, 'b4', 7)]
+    assert again[0][1].key != tasks[1].key  # the grid is part of what a result depends on

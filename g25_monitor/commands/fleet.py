@@ -103,8 +103,8 @@ def run_tasks(client, function, arguments, desc):
             i = futures.pop(future)
             try:
                 result, error = future.result()
-            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: a bag that kills
-                result, error = None, f'{type(exc).__name__}: {exc}'  # every worker it meets
+            except Exception as exc:  # KilledWorker: a bag that killed every worker it met
+                result, error = None, f'{type(exc).__name__}: {exc}'
             future.release()
             bar.update()
             yield i, result, error
@@ -123,7 +123,10 @@ def run(args):
         workers = len(client.scheduler_info()['workers'])
         for i, scan, error in run_tasks(client, fleet.scan_bag,
                                         [job[1:] for job in jobs], 'scan'):
-            (scans if error is None else failed)[jobs[i][:2]] = scan if error is None else error
+            if error is None:
+                scans[jobs[i][:2]] = scan
+            else:
+                failed[jobs[i][:2]] = error
         plans = {g.id: fleet.plan(g, [scans[(g.id, str(b))] for b in g.bags
                                       if (g.id, str(b)) in scans]) for g in gangways}
         results = {gid: [None] * len(tasks) for gid, tasks in plans.items()}
@@ -132,10 +135,11 @@ def run(args):
         for gid, tasks in plans.items():
             for k, task in fleet.step_origins(tasks, results[gid]):
                 tasks[k], results[gid][k] = task, None
-        taken += replay_all(client, plans, results, cache, failed)
+                taken.discard((gid, k))
+        taken |= replay_all(client, plans, results, cache, failed)
     if cache is not None and taken:
-        print(f'g25 fleet: {taken} of {sum(map(len, plans.values()))} bags already done in '
-              f'{out}, not replayed', file=sys.stderr)
+        print(f'g25 fleet: {len(taken)} of {sum(map(len, plans.values()))} bags already done '
+              f'in {out}, not replayed', file=sys.stderr)
     figures, merged = {}, {}
     for g in gangways:
         good = [r for r in results[g.id] if r is not None]
@@ -158,9 +162,9 @@ def run(args):
 def replay_all(client, plans, results, cache, failed):
     """Fill the empty places of ``results`` (per gangway, per task of ``plans``) from
     ``cache``, else by replaying on the cluster (and putting the result in the cache); a
-    task's error goes into ``failed`` under (gangway, bag). Returns how many came from the
-    cache."""
-    todo, taken = [], 0
+    task's error goes into ``failed`` under (gangway, bag). Returns the places (gangway,
+    index) filled from the cache."""
+    todo, taken = [], set()
     for gid, tasks in plans.items():
         for k, task in enumerate(tasks):
             if results[gid][k] is None:
@@ -169,7 +173,7 @@ def replay_all(client, plans, results, cache, failed):
                     todo.append((gid, k, task))
                 else:
                     results[gid][k] = cached
-                    taken += 1
+                    taken.add((gid, k))
     for i, result, error in run_tasks(client, fleet.replay_bag,
                                       [(task,) for *_, task in todo], 'replay'):
         gid, k, task = todo[i]
