@@ -1,4 +1,4 @@
-"""``g25``: the command line for offline work (modes, rainflow, simulate, replay, bags, calibration).
+"""``g25``: the command line for offline work (modes, rainflow, simulate, replay, bags, calibration, fleets).
 
 Each sub-command lives in ``g25_monitor/commands/<name>.py`` and exposes
 ``add_parser(subparsers)``, which registers its arguments and sets ``func(args) -> dict``.
@@ -14,9 +14,9 @@ import sys
 from threadpoolctl import threadpool_limits
 
 from g25_io.params_file import default_params_path
-from g25_monitor.commands import calibrate, make_bag, modes, rainflow, replay, simulate
+from g25_monitor.commands import calibrate, fleet, make_bag, modes, rainflow, replay, simulate
 
-COMMANDS = (modes, rainflow, simulate, replay, make_bag, calibrate)
+COMMANDS = (modes, rainflow, simulate, replay, make_bag, calibrate, fleet)
 
 
 def build_parser():
