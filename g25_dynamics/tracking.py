@@ -213,16 +213,18 @@ def track_first_mode(params, stamps_ns, strain, length_m, min_s=120.0):
     """Identify the first vertical mode of measured strain (n, 2: x, z) recorded at
     ``stamps_ns`` while the gangway stood at ``length_m`` (m), from its z (vertical)
     component as ``g25 calibrate`` does (:func:`calibration.identify_bins`: unit variance,
-    decimated to 40 Hz, high-passed at 0.2 Hz, SSI-cov with 5 s of block rows to order 40, 8
-    segments), and compare it with the model of ``params`` at that length; returns a
-    :data:`TrackedMode`. Seconds of CPU for minutes of record: run it beside the node, not
-    in its callbacks."""
+    decimated to 40 Hz, SSI-cov to order 40, 8 segments) but with 1.5 s of block rows and
+    a high-pass at 0.3 Hz: a few periods of the first vertical mode (1 to 1.6 Hz), not of
+    the torsion modes near 0.4 Hz that calibration also wants; on the minutes a tracker has,
+    longer blocks found the mode less often and further off (VALIDATION §8.1). Compares it
+    with the model of ``params`` at that length; returns a :data:`TrackedMode`. Seconds of
+    CPU for minutes of record: run it beside the node, not in its callbacks."""
     stamps_ns = np.asarray(stamps_ns)
     model = calibration.model_frequencies_hz(params, length_m, 'vertical', 2)
     span = (int(stamps_ns[0]), int(stamps_ns[-1])) if stamps_ns.size else (0, 0)
     identified, notes = calibration.identify_bins(
         stamps_ns, {'vertical': np.asarray(strain)[:, 1]},
-        np.full(stamps_ns.size, float(length_m)), min_s=min_s)
+        np.full(stamps_ns.size, float(length_m)), min_s=min_s, highpass_hz=0.3, block_s=1.5)
     mode = first_vertical_mode(identified, model)
     if mode is None:
         note = '; '.join(notes) or (f'no vertical mode below {math.sqrt(model[0] * model[1]):.3g}'
