@@ -88,6 +88,22 @@ def _as_series(name, values):
     return array
 
 
+def _checked_series(time_s, sigma_x_pa, sigma_z_pa):
+    """(t, sigma_x, sigma_z) as float arrays, checked: finite (:func:`_as_series`), of one
+    length, time not going backwards; else ValueError naming the array and index."""
+    t = _as_series('time_s', time_s)
+    sigma_x = _as_series('sigma_x_pa', sigma_x_pa)
+    sigma_z = _as_series('sigma_z_pa', sigma_z_pa)
+    if not t.size == sigma_x.size == sigma_z.size:
+        raise ValueError(f'time_s, sigma_x_pa and sigma_z_pa differ in length '
+                         f'({t.size}, {sigma_x.size}, {sigma_z.size})')
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        raise ValueError(f'time goes backwards at time_s[{back[0] + 1}] '
+                         f'({t[back[0] + 1]} s after {t[back[0]]} s)')
+    return t, sigma_x, sigma_z
+
+
 @dataclass
 class SeriesCounts:
     """What a piece of a base-stress series adds to a :class:`MinerAccumulator`, to be merged
@@ -146,16 +162,7 @@ class SeriesCounts:
         ValueError
             As :meth:`MinerAccumulator.push`.
         """
-        t = _as_series('time_s', time_s)
-        sigma_x = _as_series('sigma_x_pa', sigma_x_pa)
-        sigma_z = _as_series('sigma_z_pa', sigma_z_pa)
-        if not t.size == sigma_x.size == sigma_z.size:
-            raise ValueError(f'time_s, sigma_x_pa and sigma_z_pa differ in length '
-                             f'({t.size}, {sigma_x.size}, {sigma_z.size})')
-        back = np.flatnonzero(np.diff(t) < 0)
-        if back.size:
-            raise ValueError(f'time goes backwards at time_s[{back[0] + 1}] '
-                             f'({t[back[0] + 1]} s after {t[back[0]]} s)')
+        t, sigma_x, sigma_z = _checked_series(time_s, sigma_x_pa, sigma_z_pa)
         with np.errstate(over='ignore'):
             corners = hot_spot_stresses(sigma_x, sigma_z)
         if not np.all(np.isfinite(corners)):
@@ -236,18 +243,9 @@ class MinerAccumulator:
             On a NaN or infinite value, arrays of different lengths or time going backwards;
             the message names the array and index, and the accumulator is left unchanged.
         """
-        t = _as_series('time_s', time_s)
-        sigma_x = _as_series('sigma_x_pa', sigma_x_pa)
-        sigma_z = _as_series('sigma_z_pa', sigma_z_pa)
-        if not t.size == sigma_x.size == sigma_z.size:
-            raise ValueError(f'time_s, sigma_x_pa and sigma_z_pa differ in length '
-                             f'({t.size}, {sigma_x.size}, {sigma_z.size})')
+        t, sigma_x, sigma_z = _checked_series(time_s, sigma_x_pa, sigma_z_pa)
         if t.size == 0:
             return
-        back = np.flatnonzero(np.diff(t) < 0)
-        if back.size:
-            raise ValueError(f'time goes backwards at time_s[{back[0] + 1}] '
-                             f'({t[back[0] + 1]} s after {t[back[0]]} s)')
         if self.last_time_s is not None and t[0] < self.last_time_s:
             raise ValueError(f'time goes backwards at time_s[0] ({t[0]} s after the last '
                              f'sample at {self.last_time_s} s)')

@@ -1,5 +1,6 @@
 """Test and bench helpers: sea-trial inputs as ROS messages, a monitor subprocess, and a
 harness node that streams inputs over DDS without dropping any and collects the outputs."""
+import json
 import os
 from pathlib import Path
 import signal
@@ -15,6 +16,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64, Header
+from std_srvs.srv import Trigger
 
 from g25_dynamics.joints import JOINT_NAMES
 from g25_io import contract, seatrial
@@ -306,3 +308,13 @@ def process_cpu_s(pid):
     """User + system CPU time (s) of a process so far, from /proc."""
     fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def describe(harness, timeout=10.0):
+    """The JSON of ``/fatigue_node/describe_state``, asked from the harness's node."""
+    client = harness.node.create_client(Trigger, '/fatigue_node/describe_state')
+    assert client.wait_for_service(timeout_sec=timeout)
+    future = client.call_async(Trigger.Request())
+    wait_until(future.done, timeout, 'describe_state')
+    harness.node.destroy_client(client)
+    return json.loads(future.result().message)

@@ -4,7 +4,6 @@ the process), one stamped in 2038 (before: accepted and checkpointed, so every l
 was refused, also after a restart), and after a restart one stamped before the last sample of
 the resumed state (before: an exception out of the callback). The damage equals that of the
 valid samples."""
-import json
 import math
 import time
 
@@ -12,12 +11,11 @@ from geometry_msgs.msg import Vector3, Vector3Stamped
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from std_srvs.srv import Trigger
 
 from g25_fatigue.miner import MinerAccumulator
 from g25_fatigue.sn_curve import parse_sn_curve
 from g25_io import contract
-from ros_streams import Harness, header, start_monitor, stop, wait_until
+from ros_streams import Harness, describe, header, start_monitor, stop, wait_until
 
 pytestmark = pytest.mark.ros
 
@@ -27,15 +25,6 @@ FAR_FUTURE_NS = 2147483647 * 10**9
 def stress_msg(stamp_ns, x, z):
     return Vector3Stamped(header=header(stamp_ns, contract.BASE_FRAME),
                           vector=Vector3(x=float(x), y=0.0, z=float(z)))
-
-
-def describe(harness, timeout=10.0):
-    client = harness.node.create_client(Trigger, '/fatigue_node/describe_state')
-    assert client.wait_for_service(timeout_sec=timeout)
-    future = client.call_async(Trigger.Request())
-    wait_until(future.done, timeout, 'describe_state')
-    harness.node.destroy_client(client)
-    return json.loads(future.result().message)
 
 
 # hazard: (the bad sample after the valid stamp t, the reason it is refused)

@@ -16,7 +16,6 @@ from geometry_msgs.msg import Vector3, Vector3Stamped
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from std_srvs.srv import Trigger
 
 from g25_dynamics import calibration, kernel
 from g25_dynamics.simulator import SimulatorConfig
@@ -27,8 +26,8 @@ from g25_fatigue.state import load_states, save_state
 from g25_io import contract, measured, seatrial
 from g25_io.params_file import load_params
 from g25_monitor.nodes import simulator_node
-from ros_streams import Harness, header, offline_run, start_monitor, stop, trial_inputs, \
-    wait_until
+from ros_streams import Harness, describe, header, offline_run, start_monitor, stop, \
+    trial_inputs, wait_until
 
 pytestmark = pytest.mark.ros
 
@@ -237,15 +236,6 @@ def test_the_residual_the_tracked_mode_and_the_measured_damage(ros_env, tmp_path
         if monitor.poll() is None:
             monitor.kill()
         harness.close()
-
-
-def describe(harness, timeout=10.0):
-    client = harness.node.create_client(Trigger, '/fatigue_node/describe_state')
-    assert client.wait_for_service(timeout_sec=timeout)
-    future = client.call_async(Trigger.Request())
-    wait_until(future.done, timeout, 'describe_state')
-    harness.node.destroy_client(client)
-    return json.loads(future.result().message)
 
 
 def test_the_measured_accumulator_survives_a_restart_also_from_an_old_state_file(ros_env,
