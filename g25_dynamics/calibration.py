@@ -89,7 +89,13 @@ def match_modes(params, identified, count=12, tolerance=0.20):
     return [k if i in keep else None for i, k in enumerate(index)]
 
 
-def steady_runs(stamps_ns, lengths_m, tolerance_m=0.05, min_s=120.0):
+LENGTH_TOLERANCE_M = 0.05
+"""A gangway length within this of a run's first (m) is the same stand (:func:`steady_runs`)."""
+MAX_STEP_S = 1.0
+"""A sample more than this after the previous one (s) starts a new run (:func:`steady_runs`)."""
+
+
+def steady_runs(stamps_ns, lengths_m, tolerance_m=LENGTH_TOLERANCE_M, min_s=120.0):
     """The longest run of samples per gangway length at which it stood still: (length (m,
     the run's median, to 0.01 m), sample indices) per run of at least ``min_s`` (s) within
     ``tolerance_m`` of its first length; and one line per shorter run, naming its length
@@ -99,7 +105,7 @@ def steady_runs(stamps_ns, lengths_m, tolerance_m=0.05, min_s=120.0):
     runs, start = [], 0
     for i in range(1, lengths_m.size + 1):
         if i == lengths_m.size or abs(lengths_m[i] - lengths_m[start]) > tolerance_m \
-                or t[i] - t[i - 1] > 1.0:
+                or t[i] - t[i - 1] > MAX_STEP_S:
             runs.append(np.arange(start, i))
             start = i
     best = {}

@@ -137,7 +137,8 @@ class SteadyRun:
     window's is the median of its samples' to 0.01 m, as ``steady_runs`` gives it.
     """
 
-    def __init__(self, window_s=300.0, tolerance_m=0.05, max_step_s=1.0):
+    def __init__(self, window_s=300.0, tolerance_m=calibration.LENGTH_TOLERANCE_M,
+                 max_step_s=calibration.MAX_STEP_S):
         self.window_ns = int(round(window_s * 1e9))
         self.tolerance_m = float(tolerance_m)
         self.max_step_ns = int(round(max_step_s * 1e9))

@@ -34,7 +34,7 @@ from g25_dynamics.simulator import Response, SimulatorConfig
 from g25_dynamics.stream import GangwayStream
 from g25_fatigue.miner import MinerAccumulator, SeriesCounts
 from g25_fatigue.sn_curve import parse_sn_curve
-from g25_io import bags, replay
+from g25_io import bags, contract, replay
 from g25_io.params_file import load_params
 
 WARMUP_S = 60.0
@@ -180,7 +180,7 @@ def scan_bag(path, remap):
     ValueError, OSError
         As :func:`g25_io.bags.read_bag`: not a bag, nothing usable.
     """
-    data = bags.read_bag(path, remap)
+    data = bags.read_bag(path, remap, topics={t.name for t in contract.INPUTS})
     series = [s for s in (data.imu, data.joints, data.wind) if s is not None]
     scan = {'bag': str(path), 'sha256': content_digest(path),
             'first': list(bags.first_arrival(data)),
